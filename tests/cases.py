@@ -1,0 +1,67 @@
+"""Seeded cases and reference data shared by the tests.
+
+Everything here is typed in from the paper or written by hand: none of it is computed by the
+code under test.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+#: Seed of every random sample in the tests; a failure prints it with the worst state.
+SEED = 20190107
+
+#: Tables 1 and 2 of Wang et al. (2019), with l_ic = l_i / 2 (the project's assumption).
+PAPER = SimpleNamespace(
+    masses=(12.5, 112.5, 112.5),
+    lengths=(0.300, 1.350, 1.350),
+    inertia_diag=((0.1320, 0.7654, 0.1320), (0.6889, 0.6869, 0.6869), (0.6889, 0.6869, 0.6869)),
+    total_length=3.000,
+    total_mass=237.5,
+    joint_range=np.pi,
+)
+
+
+def rng(offset: int = 0) -> np.random.Generator:
+    """A generator seeded with :data:`SEED` (plus an offset for independent streams)."""
+    return np.random.default_rng(SEED + offset)
+
+
+def eq4_positions(q: np.ndarray) -> dict[str, np.ndarray]:
+    """Link CoMs and tool position [m] in the base frame, from the paper's eq. (4) geometry.
+
+    Horizontal radius and height of each point in the vertical plane turned by theta1.
+    """
+    l1, l2, l3 = PAPER.lengths
+    l1c, l2c, l3c = l1 / 2, l2 / 2, l3 / 2
+    t1, t2, t3 = q
+    c2, s2, c23, s23 = np.cos(t2), np.sin(t2), np.cos(t2 + t3), np.sin(t2 + t3)
+    points = {
+        "link1": (l1c, 0.0),
+        "link2": (l1 + l2c * c2, l2c * s2),
+        "link3": (l1 + l2 * c2 + l3c * c23, l2 * s2 + l3c * s23),
+        "tool": (l1 + l2 * c2 + l3 * c23, l2 * s2 + l3 * s23),
+    }
+    return {k: np.array([r * np.cos(t1), r * np.sin(t1), h]) for k, (r, h) in points.items()}
+
+
+def box_link(name: str, mass: float, ixx: float, iyy: float, izz: float, rpy: str = "0 0 0") -> str:
+    """URDF text of a link with a diagonal inertia (about its CoM, in a frame turned by rpy)."""
+    return (
+        f'<link name="{name}"><inertial><origin xyz="0.1 0 0" rpy="{rpy}"/><mass value="{mass}"/>'
+        f'<inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/></inertial></link>'
+    )
+
+
+def chain_urdf(links: list[str]) -> str:
+    """URDF text of a serial chain of revolute z-joints through the given link texts."""
+    names = [text.split('"')[1] for text in links]
+    joints = "".join(
+        f'<joint name="j{i}" type="revolute"><parent link="{a}"/><child link="{b}"/>'
+        f'<origin xyz="0.2 0 0"/><axis xyz="0 0 1"/>'
+        f'<limit lower="-1" upper="1" effort="10" velocity="1"/></joint>'
+        for i, (a, b) in enumerate(zip(names[:-1], names[1:], strict=True), start=1)
+    )
+    return f'<?xml version="1.0"?><robot name="handmade">{"".join(links)}{joints}</robot>'

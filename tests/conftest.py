@@ -1,0 +1,30 @@
+"""Shared fixtures and seeded cases for the test suite."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from cases import PAPER  # noqa: E402
+
+
+@pytest.fixture
+def paper():
+    """The paper's tables 1 and 2, typed in from the paper (independent of the URDF)."""
+    return PAPER
+
+
+@pytest.fixture
+def write_urdf(tmp_path):
+    """Write URDF text to a temporary file and return its path."""
+
+    def write(text: str, name: str = "robot.urdf") -> Path:
+        path = tmp_path / name
+        path.write_text(text)
+        return path
+
+    return write

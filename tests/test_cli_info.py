@@ -1,0 +1,93 @@
+"""``spacearm info``: text and JSON, on the arm and on example-robot-data; bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from spacearm_pin.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_info_json_on_the_arm_matches_table1(capsys, paper):
+    code, out, err = run(capsys, "info", "--json")
+    assert code == 0 and err == ""
+    info = json.loads(out)
+    assert info["total_mass_kg"] == pytest.approx(paper.total_mass)
+    assert info["total_length_m"] == pytest.approx(paper.total_length)
+    assert info["dof"] == 3
+    assert info["parsers_agree"] is True
+    assert len(info["inertia_warnings"]) == 1 and "link1" in info["inertia_warnings"][0]
+    joints = {j["name"]: j for j in info["joints"]}
+    assert joints["joint2"]["axis"] == [0.0, -1.0, 0.0]
+
+
+def test_info_text_on_the_arm(capsys):
+    code, out, _ = run(capsys, "info")
+    assert code == 0
+    for fragment in ("joint1", "revolute", "237.5 kg", "3 m", "link link1: triangle inequality", "agree"):
+        assert fragment in out
+
+
+@pytest.mark.parametrize("robot", ["ur5", "double_pendulum_continuous"])
+def test_info_on_example_robot_data(capsys, robot):
+    code, out, _ = run(capsys, "info", "--robot", robot, "--json")
+    assert code == 0
+    info = json.loads(out)
+    assert info["parsers_agree"] is True
+    assert info["total_mass_kg"] > 0 and info["inertia_warnings"] == []
+    code, out, _ = run(capsys, "info", "--robot", robot)
+    assert code == 0 and "total mass" in out
+
+
+def _one_line_error(code, out, err, fragment):
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("spacearm: error:"), err
+    assert "Traceback" not in err
+    assert fragment in err
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ("<robot name='x'><link name='a'>", "malformed XML"),
+        ("<robot name='x'><link name='a'/></robot>", "has no <joint>"),
+        (
+            "<robot name='x'><link name='a'/><link name='b'><inertial><mass value='-1'/>"
+            "<inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/></inertial></link>"
+            "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
+            "<limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
+            "link b: mass -1.0 kg",
+        ),
+    ],
+)
+def test_bad_urdf(capsys, write_urdf, text, fragment):
+    _one_line_error(*run(capsys, "info", "--urdf", str(write_urdf(text))), fragment)
+
+
+def test_missing_file_and_unknown_robot(capsys, tmp_path):
+    _one_line_error(*run(capsys, "info", "--urdf", str(tmp_path / "x.urdf")), "file not found")
+    _one_line_error(*run(capsys, "info", "--robot", "ur55"), "available: ")
+
+
+def test_usage_errors_are_one_line(capsys):
+    _one_line_error(*run(capsys, "info", "--bogus"), "unrecognized arguments")
+    _one_line_error(*run(capsys, "info", "--urdf", "a", "--robot", "b"), "not allowed with")
+
+
+def test_console_script_real_process(tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot")
+    proc = subprocess.run(
+        [sys.executable, "-m", "spacearm_pin", "info", "--urdf", str(bad)], capture_output=True, text=True
+    )
+    _one_line_error(proc.returncode, proc.stdout, proc.stderr, "malformed XML")
