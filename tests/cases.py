@@ -6,6 +6,7 @@ code under test.
 
 from __future__ import annotations
 
+import itertools
 from types import SimpleNamespace
 
 import numpy as np
@@ -62,6 +63,6 @@ def chain_urdf(links: list[str]) -> str:
         f'<joint name="j{i}" type="revolute"><parent link="{a}"/><child link="{b}"/>'
         f'<origin xyz="0.2 0 0"/><axis xyz="0 0 1"/>'
         f'<limit lower="-1" upper="1" effort="10" velocity="1"/></joint>'
-        for i, (a, b) in enumerate(zip(names[:-1], names[1:], strict=True), start=1)
+        for i, (a, b) in enumerate(itertools.pairwise(names), start=1)
     )
     return f'<?xml version="1.0"?><robot name="handmade">{"".join(links)}{joints}</robot>'

@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from cases import PAPER  # noqa: E402
+from cases import PAPER
 
 
 @pytest.fixture

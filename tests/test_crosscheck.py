@@ -50,7 +50,7 @@ def test_a_disagreement_names_the_item_and_both_values(change, item, field):
     assert len(report.mismatches) == 1
     message = str(report.mismatches[0])
     assert item in message and field in message and "\n" not in message
-    with pytest.raises(Exception, match="pinocchio .* vs yourdfpy"):
+    with pytest.raises(Exception, match=r"pinocchio .* vs yourdfpy"):
         report.raise_if_failed()
 
 
