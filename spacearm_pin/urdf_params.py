@@ -11,7 +11,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yourdfpy
 
 from .exceptions import UrdfError
 from .urdf_file import check_urdf_file
@@ -133,6 +132,8 @@ def read_urdf_params(urdf: str | Path | None = None) -> UrdfParams:
             or yourdfpy rejects it.
     """
     path = check_urdf_file(urdf)
+    import yourdfpy  # imported here: it pulls in trimesh, slow to import
+
     logging.getLogger("yourdfpy").setLevel(logging.ERROR)
     try:
         robot = yourdfpy.URDF.load(

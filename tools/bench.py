@@ -1,21 +1,26 @@
 """Benchmarks of spacearm_pin, as ratios against a bare ``pinocchio.rnea`` loop in the same run.
 
-Machines are noisy and absolute times are not comparable between them, so every figure is
-printed as a ratio to the time of a plain Python loop of ``pinocchio.rnea`` over as many
-states, measured in the same run.
+Machines are noisy and absolute times are not comparable between them, so every figure is a
+ratio to the wall time of a plain Python loop of ``pinocchio.rnea`` over as many states,
+measured in the same run (best of ``--repeat`` runs for both sides).
 
-Usage: ``python tools/bench.py [--samples N] [--only NAME ...]``
+Usage: ``python tools/bench.py [--samples N] [--repeat R] [--only NAME ...]``
 """
 
 from __future__ import annotations
 
 import argparse
+import subprocess
+import sys
 import time
 
 import numpy as np
 import pinocchio as pin
 
-from spacearm_pin import load_robot
+from spacearm_pin import find_robot_urdf, load_robot
+
+#: Issue targets: whole-process ``verify --model closed-form`` against the bare RNEA loop.
+VERIFY_TARGET, VERIFY_GOAL_JOBS2 = 2.5, 1.5
 
 
 def rnea_loop_seconds(model: pin.Model, samples: int, seed: int = 0) -> float:
@@ -31,13 +36,67 @@ def rnea_loop_seconds(model: pin.Model, samples: int, seed: int = 0) -> float:
     return time.perf_counter() - start
 
 
+def process_seconds(argv: list[str]) -> float:
+    """Wall time [s] of a whole process (``python -m spacearm_pin ARGV``), output discarded."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "spacearm_pin", *argv], stdout=subprocess.DEVNULL, check=False)
+    return time.perf_counter() - start
+
+
+def best(fn, repeat: int) -> float:
+    return min(fn() for _ in range(repeat))
+
+
+def bench_verify(samples: int, repeat: int) -> list[str]:
+    model = load_robot(with_visuals=False).model
+    base = best(lambda: rnea_loop_seconds(model, samples), repeat)
+    lines = [f"baseline: bare pinocchio.rnea loop over {samples} states of the arm: {base:.3f} s"]
+    for jobs, target in ((1, VERIFY_TARGET), (2, VERIFY_GOAL_JOBS2)):
+        argv = ["verify", "--model", "closed-form", "--samples", str(samples), "--jobs", str(jobs)]
+        t = best(lambda argv=argv: process_seconds(argv), repeat)
+        lines.append(
+            f"verify closed-form --samples {samples} --jobs {jobs}: whole process {t:.3f} s = "
+            f"{t / base:.2f}x the RNEA loop (target {target}x)"
+        )
+    return lines
+
+
+def bench_lagrange_euler(robot: str, samples: int, repeat: int) -> list[str]:
+    from spacearm_pin.dynamics.lagrange_euler import LagrangeEuler
+
+    path = find_robot_urdf(robot)
+    model = load_robot(path, with_visuals=False).model
+    le = LagrangeEuler(path, joint_names=list(model.names)[1:])
+    gen = np.random.default_rng(0)
+    q, v, a = (gen.uniform(-1, 1, size=(samples, model.nv)) for _ in range(3))
+    base = best(lambda: rnea_loop_seconds(model, samples), repeat)
+
+    def run() -> float:
+        start = time.perf_counter()
+        for lo in range(0, samples, 5000):
+            le.inverse_dynamics(q[lo : lo + 5000], v[lo : lo + 5000], a[lo : lo + 5000])
+        return time.perf_counter() - start
+
+    t = best(run, repeat)
+    return [
+        f"lagrange-euler on {robot} ({model.nv} DOF), batches of 5000: {1e6 * t / samples:.2f} us/state, "
+        f"RNEA loop {1e6 * base / samples:.2f} us/state: ratio {t / base:.2f}x"
+    ]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=300_000)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--only", nargs="*", choices=["verify", "lagrange-euler"])
     args = parser.parse_args()
-    model = load_robot(with_visuals=False).model
-    seconds = rnea_loop_seconds(model, args.samples)
-    print(f"baseline: bare pinocchio.rnea loop, {args.samples} states: {seconds:.3f} s")
+    only = set(args.only or ["verify", "lagrange-euler"])
+    lines: list[str] = []
+    if "verify" in only:
+        lines += bench_verify(args.samples, args.repeat)
+    if "lagrange-euler" in only:
+        lines += bench_lagrange_euler("xarm7", min(args.samples, 20_000), args.repeat)
+    print("\n".join(lines))
 
 
 if __name__ == "__main__":

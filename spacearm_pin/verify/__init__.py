@@ -1,0 +1,1 @@
+"""Verification of hand-derived dynamics against Pinocchio (harness, reports, diagnosis)."""

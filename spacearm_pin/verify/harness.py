@@ -1,0 +1,344 @@
+"""The verification harness: a hand model against Pinocchio, joint by joint, term by term.
+
+For every state the model's torque and Pinocchio's are split into an inertial part
+(``M qdd``), a velocity part (``C qd``) and a gravity part; each part's error is tracked per
+joint with the state where it is worst. On a subset of states the velocity part is split
+further by velocity pair ``qd_i qd_j`` and the inertial part by acceleration ``qdd_j``, and a
+failing joint gets a diagnosis (see :mod:`.diagnosis`). Structural checks (see
+:mod:`.structure`) run on a few states.
+
+A joint passes when every part's largest error is within ``rtol * scale + atol``, where
+``scale`` is the joint's largest reference torque over all states.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import SpacearmError
+from ..model import load_robot
+from .diagnosis import Term, diagnose_function, trig_basis
+from .models import DynamicsModel
+from .reference import PinocchioReference
+from .states import StateSet, sample_states
+from .structure import StructuralCheck, structural_checks
+
+#: Default relative tolerance of the comparison (of each joint's torque scale).
+DEFAULT_RTOL = 1e-8
+#: Absolute tolerance [N m or N] added to the relative one (for joints with tiny torques).
+DEFAULT_ATOL = 1e-9
+#: States in one batch (bounds memory; small enough to stay in cache).
+CHUNK = 20_000
+#: Random states (besides all probes) used for the pair split and the diagnosis.
+DETAIL_STATES = 400
+#: States used for the structural checks.
+STRUCTURE_STATES = 40
+#: Most terms printed in a joint's diagnosis.
+MAX_DIAGNOSIS_TERMS = 5
+
+PARTS = ("inertial", "velocity", "gravity", "nonseparable")
+
+
+@dataclass
+class PartError:
+    """Largest error of one part at one joint.
+
+    Attributes:
+        max_abs: largest absolute error [N m or N].
+        max_rel: ``max_abs`` over the joint's torque scale.
+        state: index of the state where it occurs.
+    """
+
+    max_abs: float = 0.0
+    max_rel: float = 0.0
+    state: int = -1
+
+
+@dataclass
+class JointResult:
+    """Everything the harness found at one joint.
+
+    Attributes:
+        joint: 1-based joint index.
+        name: joint name.
+        scale: largest reference torque [N m or N] over all states.
+        parts: part name -> :class:`PartError`.
+        total: error of the whole torque.
+        ok: True when every part is within tolerance.
+        pairs: velocity pair ``(i, j)`` (1-based) -> largest error of that term on the detail
+            states [N m or N].
+        accelerations: ``j`` (1-based) -> largest error of the ``qdd_j`` term on the detail states.
+        nonquadratic_max_abs: largest ``|f(q, 2 qd, 0) - 4 f(q, qd, 0)|`` of the velocity part
+            on the detail states (zero for a model quadratic in the velocities).
+        diagnosis: ranked hint terms, empty when the joint passes.
+        diagnosis_r2: share of the joint's residual the hint explains.
+    """
+
+    joint: int
+    name: str
+    scale: float
+    parts: dict[str, PartError]
+    total: PartError
+    ok: bool = True
+    pairs: dict[tuple[int, int], float] = field(default_factory=dict)
+    accelerations: dict[int, float] = field(default_factory=dict)
+    nonquadratic_max_abs: float = 0.0
+    diagnosis: list[Term] = field(default_factory=list)
+    diagnosis_r2: float | None = None
+
+    @property
+    def worst_part(self) -> str:
+        """The part with the largest relative error."""
+        return max(self.parts, key=lambda p: self.parts[p].max_rel)
+
+
+@dataclass
+class VerificationReport:
+    """Result of :func:`verify_dynamics`; ``report.passed`` says whether the model matches.
+
+    Attributes:
+        model: the model's name.
+        urdf: the robot's URDF.
+        joint_names: joint names in state order.
+        states: the states compared.
+        samples: number of random states (the rest are probes).
+        rtol: relative tolerance.
+        atol: absolute tolerance [N m or N].
+        joints: per-joint results.
+        structural: structural checks.
+        gravity: gravity [m/s^2] of the comparison.
+        seconds: wall time of the comparison [s].
+    """
+
+    model: str
+    urdf: Path
+    joint_names: list[str]
+    states: StateSet
+    samples: int
+    rtol: float
+    atol: float
+    joints: list[JointResult]
+    structural: list[StructuralCheck]
+    gravity: list[float]
+    seconds: float = 0.0
+
+    @property
+    def passed(self) -> bool:
+        """True when every joint and every applicable structural check passes."""
+        return all(j.ok for j in self.joints) and all(c.passed is not False for c in self.structural)
+
+    @property
+    def worst(self) -> JointResult:
+        """The joint with the largest relative error of any part."""
+        return max(self.joints, key=lambda j: j.parts[j.worst_part].max_rel)
+
+    @property
+    def failing(self) -> list[JointResult]:
+        """Joints that do not pass."""
+        return [j for j in self.joints if not j.ok]
+
+
+def _motion_labels(nv: int) -> list[tuple[int, int]]:
+    return [(i, j) for i in range(nv) for j in range(i, nv)]
+
+
+def _unit_pairs(nv: int) -> list[np.ndarray]:
+    """Velocity vectors e_i (i = j) and e_i + e_j (i < j) for every pair."""
+    out = []
+    for i, j in _motion_labels(nv):
+        e = np.zeros(nv)
+        e[i] += 1.0
+        e[j] += 1.0
+        out.append(e if i != j else e / 2.0)
+    return out
+
+
+def _pair_coefficients(velocity: Callable[[np.ndarray, np.ndarray], np.ndarray], q: np.ndarray) -> np.ndarray:
+    """Coefficient of each ``qd_i qd_j`` in the velocity torques: shape (N, nv, npairs)."""
+    n, nv = q.shape
+    units = _unit_pairs(nv)
+    pairs = _motion_labels(nv)
+    single = {}
+    out = np.empty((n, nv, len(pairs)))
+    for p, (i, j) in enumerate(pairs):
+        vel = velocity(q, np.tile(units[p], (n, 1)))
+        if i == j:
+            single[i] = vel
+            out[:, :, p] = vel
+    for p, (i, j) in enumerate(pairs):
+        if i != j:
+            both = velocity(q, np.tile(units[p], (n, 1)))
+            out[:, :, p] = both - single[i] - single[j]
+    return out
+
+
+def verify_dynamics(
+    model: DynamicsModel,
+    urdf: str | Path | None = None,
+    *,
+    samples: int = 1000,
+    seed: int = 0,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    gravity: tuple[float, float, float] | None = None,
+    jobs: int = 1,
+    structure: bool = True,
+    diagnose: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> VerificationReport:
+    """Compare a hand model with Pinocchio on seeded random states and structured probes.
+
+    Args:
+        model: the hand model (see :class:`~spacearm_pin.verify.models.DynamicsModel`).
+        urdf: the robot; ``None`` means the paper's arm.
+        samples: number of random states (> 0); the probes come on top.
+        seed: seed of the random states.
+        rtol: relative tolerance, of each joint's largest reference torque.
+        atol: absolute tolerance [N m or N].
+        gravity: gravity [m/s^2] in the base frame, shape (3,); ``None`` is zero gravity.
+        jobs: threads for Pinocchio's batched RNEA.
+        structure: run the structural checks.
+        diagnose: fit a hint for every failing joint.
+        progress: called with ``(done, total)`` states after each batch.
+
+    Returns:
+        The report.
+    """
+    if samples <= 0:
+        raise SpacearmError(f"samples {samples}: expected a number of states > 0")
+    start = time.perf_counter()
+    robot = load_robot(urdf, gravity=gravity, with_visuals=False)
+    pmodel = robot.model
+    nv = pmodel.nv
+    reference = PinocchioReference(pmodel, jobs=jobs)
+    if model.nv != nv:
+        raise SpacearmError(f"model {model.name} has {model.nv} DOF, the robot {nv}")
+    states = sample_states(pmodel, samples, seed)
+    n = len(states)
+
+    scale = np.zeros(nv)
+    max_abs = {p: np.zeros(nv) for p in (*PARTS, "total")}
+    arg = {p: np.zeros(nv, dtype=int) for p in (*PARTS, "total")}
+    for lo in range(0, n, CHUNK):
+        hi = min(n, lo + CHUNK)
+        q, v, a = states.q[lo:hi], states.v[lo:hi], states.a[lo:hi]
+        ref_inertial, ref_velocity, ref_gravity, ref_total = reference.terms(q, v, a)
+        inertial, velocity, grav, total, nonsep = model.terms(q, v, a)
+        scale = np.maximum(scale, np.max(np.abs(ref_total), axis=0))
+        diffs = {
+            "inertial": inertial - ref_inertial,
+            "velocity": velocity - ref_velocity,
+            "gravity": grav - ref_gravity,
+            "nonseparable": nonsep,
+            "total": total - ref_total,
+        }
+        for part, diff in diffs.items():
+            absd = np.abs(diff)
+            idx = np.argmax(absd, axis=0)
+            val = absd[idx, np.arange(nv)]
+            better = val > max_abs[part]
+            max_abs[part] = np.where(better, val, max_abs[part])
+            arg[part] = np.where(better, idx + lo, arg[part])
+        if progress is not None:
+            progress(hi, n)
+
+    joints = []
+    for k in range(nv):
+        s = float(scale[k])
+
+        def part_error(part: str, k: int = k, s: float = s) -> PartError:
+            m = float(max_abs[part][k])
+            return PartError(m, m / s if s > 0 else m, int(arg[part][k]))
+
+        parts = {p: part_error(p) for p in PARTS}
+        ok = all(parts[p].max_abs <= rtol * s + atol for p in PARTS)
+        joints.append(
+            JointResult(joint=k + 1, name=robot.joint_names[k], scale=s, parts=parts, total=part_error("total"), ok=ok)
+        )
+
+    _detail(model, reference, states, joints, robot, rtol, atol, diagnose)
+    checks: list[StructuralCheck] = []
+    if structure:
+        sub = states.subset(np.arange(min(STRUCTURE_STATES, len(states))))
+        checks = structural_checks(model, reference, sub, seed=seed)
+    return VerificationReport(
+        model=model.name,
+        urdf=robot.path,
+        joint_names=robot.joint_names,
+        states=states,
+        samples=samples,
+        rtol=rtol,
+        atol=atol,
+        joints=joints,
+        structural=checks,
+        gravity=[float(x) for x in pmodel.gravity.linear],
+        seconds=time.perf_counter() - start,
+    )
+
+
+def _detail(
+    model: DynamicsModel,
+    reference: PinocchioReference,
+    states: StateSet,
+    joints: list[JointResult],
+    robot,
+    rtol: float,
+    atol: float,
+    diagnose: bool,
+) -> None:
+    """Pair split, acceleration split, non-quadratic check and diagnosis on the detail states."""
+    idx = np.concatenate([np.arange(min(DETAIL_STATES, states.random_count)), np.arange(states.random_count, len(states))])
+    q, v, a = states.q[idx], states.v[idx], states.a[idx]
+    nv = q.shape[1]
+
+    def ref_velocity(qq: np.ndarray, vv: np.ndarray) -> np.ndarray:
+        return reference.terms(qq, vv, np.zeros_like(vv))[1]
+
+    d_pairs = _pair_coefficients(model.velocity_torques, q) - _pair_coefficients(ref_velocity, q)
+    d_mass = model.mass_matrix(q) - np.stack(
+        [reference.terms(q, np.zeros_like(q), np.eye(nv)[[j] * len(q)])[0] for j in range(nv)], axis=2
+    )
+    d_grav = model.gravity_torques(q) - reference.terms(q, np.zeros_like(q), np.zeros_like(q))[2]
+    nonquad = model.velocity_torques(q, 2 * v) - 4 * model.velocity_torques(q, v)
+    pairs = _motion_labels(nv)
+    pair_motion = np.stack([v[:, i] * v[:, j] for i, j in pairs], axis=1)
+    residual = (model.terms(q, v, a)[3]) - reference.terms(q, v, a)[3]
+    basis, names = (None, None)
+    for jr in joints:
+        k = jr.joint - 1
+        tol = rtol * jr.scale + atol
+        jr.pairs = {(i + 1, j + 1): float(np.max(np.abs(d_pairs[:, k, p] * pair_motion[:, p]))) for p, (i, j) in enumerate(pairs)}
+        jr.accelerations = {j + 1: float(np.max(np.abs(d_mass[:, k, j] * a[:, j]))) for j in range(nv)}
+        jr.nonquadratic_max_abs = float(np.max(np.abs(nonquad[:, k])))
+        if jr.ok or not diagnose:
+            continue
+        if basis is None:
+            parents = [int(robot.model.parents[j + 1]) - 1 for j in range(nv)]
+            prismatic = [robot.model.joints[j + 1].shortname().startswith("JointModelP") for j in range(nv)]
+            basis, names = trig_basis(q, parents, prismatic)
+        terms: list[Term] = []
+        predicted = np.zeros(len(q))
+        candidates = [(d_mass[:, k, j], f"qdd{j + 1}", a[:, j], jr.accelerations[j + 1]) for j in range(nv)]
+        candidates += [
+            (d_pairs[:, k, p], f"qd{i + 1}^2" if i == j else f"qd{i + 1}*qd{j + 1}", pair_motion[:, p], jr.pairs[(i + 1, j + 1)])
+            for p, (i, j) in enumerate(pairs)
+        ]
+        candidates.append((d_grav[:, k], "", np.ones(len(q)), float(np.max(np.abs(d_grav[:, k])))))
+        for target, motion, motion_values, size in candidates:
+            if size <= tol:
+                continue
+            found, _ = diagnose_function(basis, names, target, motion, float(np.sqrt(np.mean(motion_values**2))))
+            for term in found:
+                col = names.index(term.factor)
+                predicted += term.coefficient * basis[:, col] * motion_values
+            terms += found
+        terms.sort(key=lambda t: -t.typical)
+        jr.diagnosis = terms[:MAX_DIAGNOSIS_TERMS]
+        energy = float(residual[:, k] @ residual[:, k])
+        rest = residual[:, k] - predicted
+        jr.diagnosis_r2 = 1.0 - float(rest @ rest) / energy if energy > 0 else 1.0

@@ -1,0 +1,125 @@
+"""Pinocchio as the reference: inverse dynamics split into inertial, velocity and gravity parts.
+
+Batches go through ``pinocchio.rneaInParallel`` (C++ loop over the batch, ``jobs`` threads):
+``tau = rnea(q, v, a)``, ``velocity + gravity = rnea(q, v, 0)``, ``gravity = rnea(q, 0, 0)``. With
+zero gravity the gravity part is exactly zero and its call is skipped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import SpacearmError
+
+
+def configuration_from_angles(model: pin.Model, angles: np.ndarray) -> np.ndarray:
+    """Pinocchio configurations from angle coordinates.
+
+    Continuous joints are stored by Pinocchio as (cos, sin) pairs; every other one-DOF joint
+    keeps its coordinate.
+
+    Args:
+        model: Pinocchio model with one-DOF joints.
+        angles: joint positions [rad or m], shape (N, nv).
+
+    Returns:
+        Configurations, shape (N, nq).
+
+    Raises:
+        SpacearmError: a joint with several degrees of freedom (floating base, spherical...).
+    """
+    angles = np.atleast_2d(angles)
+    if model.nq == model.nv:
+        return angles
+    out = np.empty((angles.shape[0], model.nq))
+    for joint in model.joints[1:]:
+        iq, iv = joint.idx_q, joint.idx_v
+        if joint.nv != 1:
+            raise SpacearmError(f"joint {model.names[joint.id]} has {joint.nv} DOF: only one-DOF joints are supported")
+        if joint.nq == 2:
+            out[:, iq] = np.cos(angles[:, iv])
+            out[:, iq + 1] = np.sin(angles[:, iv])
+        else:
+            out[:, iq] = angles[:, iv]
+    return out
+
+
+def check_one_dof_joints(model: pin.Model) -> None:
+    """Raise unless every joint of the model has exactly one degree of freedom.
+
+    Raises:
+        SpacearmError: names the first joint with several DOF (floating base, planar, ...).
+    """
+    for joint in model.joints[1:]:
+        if joint.nv != 1:
+            raise SpacearmError(
+                f"joint {model.names[joint.id]} ({joint.shortname()}) has {joint.nv} DOF: "
+                "only fixed-base robots with one-DOF joints are supported"
+            )
+
+
+class PinocchioReference:
+    """Reference dynamics of a Pinocchio model over batches of states.
+
+    Args:
+        model: Pinocchio model (its ``gravity`` is used).
+        jobs: threads for the batched RNEA.
+    """
+
+    def __init__(self, model: pin.Model, jobs: int = 1):
+        check_one_dof_joints(model)
+        self.model = model
+        self.jobs = max(1, int(jobs))
+        self.pool = pin.ModelPool(model, self.jobs)
+        self.zero_gravity = not np.any(model.gravity.linear)
+
+    def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Batched RNEA: torques [SI], shape (N, nv), for angle coordinates of shape (N, nv)."""
+        n = q.shape[0]
+        tau = np.empty((self.model.nv, n))
+        qp = np.ascontiguousarray(configuration_from_angles(self.model, q).T)
+        pin.rneaInParallel(
+            self.jobs, self.pool, qp, np.ascontiguousarray(v.T), np.ascontiguousarray(a.T), tau
+        )
+        return tau.T
+
+    def terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Inertial, velocity and gravity parts and the total [SI], each (N, nv)."""
+        total = self.rnea(q, v, a)
+        vel_grav = self.rnea(q, v, np.zeros_like(a))
+        gravity = np.zeros_like(total) if self.zero_gravity else self.rnea(q, np.zeros_like(v), np.zeros_like(a))
+        return total - vel_grav, vel_grav - gravity, gravity, total
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia [SI] by CRBA, shape (N, nv, nv)."""
+        data = self.model.createData()
+        out = []
+        for qq in configuration_from_angles(self.model, q):
+            m = pin.crba(self.model, data, qq)
+            out.append(np.triu(m) + np.triu(m, 1).T)
+        return np.array(out)
+
+    def aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Forward dynamics [SI] by ABA, shape (N, nv)."""
+        data = self.model.createData()
+        qs = configuration_from_angles(self.model, q)
+        return np.array([pin.aba(self.model, data, qs[i], v[i], tau[i]).copy() for i in range(len(qs))])
+
+    def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Pinocchio's Coriolis matrix [SI], shape (N, nv, nv)."""
+        data = self.model.createData()
+        qs = configuration_from_angles(self.model, q)
+        return np.array([pin.computeCoriolisMatrix(self.model, data, qs[i], v[i]).copy() for i in range(len(qs))])
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """Generalized gravity [SI], shape (N, nv)."""
+        data = self.model.createData()
+        qs = configuration_from_angles(self.model, q)
+        return np.array([pin.computeGeneralizedGravity(self.model, data, qq).copy() for qq in qs])
+
+    def bias(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Nonlinear effects ``C qd + g`` [SI], shape (N, nv)."""
+        data = self.model.createData()
+        qs = configuration_from_angles(self.model, q)
+        return np.array([pin.nonLinearEffects(self.model, data, qs[i], v[i]).copy() for i in range(len(qs))])

@@ -1,0 +1,143 @@
+"""Rendering a :class:`~spacearm_pin.verify.harness.VerificationReport`: text, JSON, Markdown."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .harness import PARTS, JointResult, VerificationReport
+
+
+def _pair_name(pair: tuple[int, int]) -> str:
+    i, j = pair
+    return f"qd{i}^2" if i == j else f"qd{i}*qd{j}"
+
+
+def report_to_dict(report: VerificationReport) -> dict[str, Any]:
+    """JSON-ready dictionary: ``pass``, ``samples``, ``per_joint`` and everything else found."""
+    per_joint = []
+    for jr in report.joints:
+        entry: dict[str, Any] = {
+            "joint": jr.joint,
+            "name": jr.name,
+            "ok": jr.ok,
+            "scale": jr.scale,
+            "worst_part": jr.worst_part,
+            "total_max_abs": jr.total.max_abs,
+        }
+        for part in PARTS:
+            pe = jr.parts[part]
+            entry[f"{part}_max_abs"] = pe.max_abs
+            entry[f"{part}_max_rel"] = pe.max_rel
+            entry[f"{part}_worst_state"] = report.states.state(pe.state) if pe.state >= 0 else None
+        entry["velocity_pairs_max_abs"] = {_pair_name(p): e for p, e in jr.pairs.items()}
+        entry["accelerations_max_abs"] = {f"qdd{j}": e for j, e in jr.accelerations.items()}
+        entry["nonquadratic_max_abs"] = jr.nonquadratic_max_abs
+        entry["diagnosis"] = [str(t) for t in jr.diagnosis]
+        entry["diagnosis_terms"] = [
+            {"coefficient": t.coefficient, "factor": t.factor, "motion": t.motion, "typical": t.typical}
+            for t in jr.diagnosis
+        ]
+        entry["diagnosis_r2"] = jr.diagnosis_r2
+        per_joint.append(entry)
+    return {
+        "pass": report.passed,
+        "model": report.model,
+        "urdf": str(report.urdf),
+        "samples": report.samples,
+        "probes": len(report.states) - report.samples,
+        "seed": report.states.seed,
+        "rtol": report.rtol,
+        "atol": report.atol,
+        "gravity_m_s2": report.gravity,
+        "joint_names": report.joint_names,
+        "per_joint": per_joint,
+        "structural": [c.to_dict() for c in report.structural],
+        "seconds": report.seconds,
+    }
+
+
+def _state_text(report: VerificationReport, index: int) -> str:
+    st = report.states.state(index)
+
+    def vec(x: list[float]) -> str:
+        return "[" + ", ".join(f"{y:.4g}" for y in x) + "]"
+
+    return f"{st['label']} #{index}: q={vec(st['q'])} qd={vec(st['v'])} qdd={vec(st['a'])}"
+
+
+def _joint_lines(report: VerificationReport, jr: JointResult) -> list[str]:
+    status = "ok" if jr.ok else "FAIL"
+    lines = [
+        f"  joint {jr.joint} ({jr.name}): {status}   scale {jr.scale:.4g}"
+        + "   "
+        + "  ".join(f"{p} {jr.parts[p].max_abs:.3g} ({jr.parts[p].max_rel:.2g})" for p in PARTS)
+    ]
+    if not jr.ok:
+        part = jr.worst_part
+        lines.append(f"    worst: {part} part, at {_state_text(report, jr.parts[part].state)}")
+        bad_pairs = sorted(((e, p) for p, e in jr.pairs.items()), reverse=True)[:3]
+        if part == "velocity":
+            lines.append("    velocity pairs: " + ", ".join(f"{_pair_name(p)} {e:.3g}" for e, p in bad_pairs))
+        if jr.nonquadratic_max_abs > report.rtol * jr.scale + report.atol:
+            lines.append(
+                f"    the velocity part is not quadratic in qd: |f(q,2qd,0) - 4 f(q,qd,0)| up to "
+                f"{jr.nonquadratic_max_abs:.3g}"
+            )
+        if jr.diagnosis:
+            terms = " ".join(f"{'+' if t.coefficient >= 0 else '-'} {str(t).lstrip('-')}" for t in jr.diagnosis)
+            r2 = f"{jr.diagnosis_r2:.4f}" if jr.diagnosis_r2 is not None else "-"
+            lines.append(f"    hint (fit, R^2 {r2}): tau{jr.joint} residual ≈ {terms.lstrip('+ ')}")
+    return lines
+
+
+def report_to_text(report: VerificationReport) -> str:
+    """Terminal text of a report."""
+    verdict = "PASS" if report.passed else "FAIL"
+    lines = [
+        f"{verdict}: model {report.model} vs Pinocchio on {report.urdf.name}: {report.samples} random states "
+        f"+ {len(report.states) - report.samples} probes (seed {report.states.seed}), rtol {report.rtol:g}, "
+        f"atol {report.atol:g}",
+        "  errors: max abs [N m or N] (relative to the joint's largest reference torque)",
+    ]
+    for jr in report.joints:
+        lines += _joint_lines(report, jr)
+    if report.structural:
+        lines.append("  structural checks:")
+        for c in report.structural:
+            mark = "n/a " if c.passed is None else ("ok  " if c.passed else "FAIL")
+            lines.append(f"    {mark} {c.name}: {c.detail}")
+    lines.append(f"  ({report.seconds:.2f} s)")
+    return "\n".join(lines)
+
+
+def report_to_markdown(report: VerificationReport) -> str:
+    """Markdown report for humans: summary table, details, structural checks."""
+    verdict = "**PASS**" if report.passed else "**FAIL**"
+    out = [
+        f"# Dynamics verification: `{report.model}`",
+        "",
+        f"{verdict} against Pinocchio on `{report.urdf}`: {report.samples} seeded random states plus "
+        f"{len(report.states) - report.samples} structured probes (seed {report.states.seed}); "
+        f"tolerance rtol {report.rtol:g} of each joint's largest reference torque, atol {report.atol:g}; "
+        f"gravity {report.gravity} m/s².",
+        "",
+        "| joint | ok | scale | " + " | ".join(f"{p} max abs (rel)" for p in PARTS) + " |",
+        "|---|---|---|" + "---|" * len(PARTS),
+    ]
+    for jr in report.joints:
+        cells = " | ".join(f"{jr.parts[p].max_abs:.3g} ({jr.parts[p].max_rel:.2g})" for p in PARTS)
+        out.append(f"| {jr.joint} {jr.name} | {'yes' if jr.ok else '**no**'} | {jr.scale:.4g} | {cells} |")
+    for jr in report.failing:
+        out += ["", f"## Joint {jr.joint} ({jr.name})", ""]
+        out += [line.strip() for line in _joint_lines(report, jr)[1:]]
+        out += ["", "| velocity term | max abs error |", "|---|---|"]
+        out += [f"| {_pair_name(p)} | {e:.3g} |" for p, e in jr.pairs.items()]
+        out += ["", "| acceleration term | max abs error |", "|---|---|"]
+        out += [f"| qdd{j} | {e:.3g} |" for j, e in jr.accelerations.items()]
+    if report.structural:
+        out += ["", "## Structural checks", "", "| check | result | detail |", "|---|---|---|"]
+        for c in report.structural:
+            result = "n/a" if c.passed is None else ("pass" if c.passed else "**fail**")
+            out.append(f"| {c.name} | {result} | {c.detail} |")
+    out += ["", "The hints are least-squares fits over trigonometric candidate terms: a hint, not a proof.", ""]
+    return "\n".join(out)
