@@ -75,9 +75,7 @@ class RobotNotFoundError(SpacearmError):
     def __init__(self, name: str, available: Sequence[str]):
         self.name = name
         self.available = list(available)
-        super().__init__(
-            f"unknown robot {name!r} in example-robot-data; available: {', '.join(self.available)}"
-        )
+        super().__init__(f"unknown robot {name!r} in example-robot-data; available: {', '.join(self.available)}")
 
 
 class InertiaWarning(UserWarning):

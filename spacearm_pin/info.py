@@ -80,9 +80,7 @@ def _fmt(x: float | None, unit: str = "") -> str:
 def format_info(info: dict[str, Any]) -> str:
     """Render :func:`robot_info` as text for a terminal."""
     lines = [f"robot {info['robot']}  ({info['urdf']})", f"{info['dof']} moving joints", ""]
-    lines.append(
-        f"{'joint':<24}{'type':<12}{'axis':<22}{'lower':>10}{'upper':>10}{'effort':>10}{'velocity':>10}"
-    )
+    lines.append(f"{'joint':<24}{'type':<12}{'axis':<22}{'lower':>10}{'upper':>10}{'effort':>10}{'velocity':>10}")
     for j in info["joints"]:
         axis = "(" + ", ".join(f"{a:g}" for a in j["axis"]) + ")" if j["type"] != "fixed" else "-"
         lines.append(

@@ -70,9 +70,7 @@ def check_urdf_file(urdf: str | Path | None, *, require_joints: bool = True) -> 
         try:
             value = float(text)
         except ValueError:
-            raise UrdfError(
-                str(path), f"link {link.get('name')}: mass value {text!r} is not a number"
-            ) from None
+            raise UrdfError(str(path), f"link {link.get('name')}: mass value {text!r} is not a number") from None
         if not value >= 0.0 or value == float("inf"):
             raise UrdfError(
                 str(path),

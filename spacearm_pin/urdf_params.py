@@ -150,9 +150,7 @@ def read_urdf_params(urdf: str | Path | None = None) -> UrdfParams:
         origin = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, float)
         rot = origin[:3, :3]
         inertia = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, float)
-        links[link.name] = LinkParams(
-            link.name, float(inertial.mass), origin[:3, 3].copy(), rot @ inertia @ rot.T
-        )
+        links[link.name] = LinkParams(link.name, float(inertial.mass), origin[:3, 3].copy(), rot @ inertia @ rot.T)
     joints: dict[str, JointParams] = {}
     for joint in robot.joints:
         axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else np.asarray(joint.axis, float)

@@ -66,3 +66,51 @@ def chain_urdf(links: list[str]) -> str:
         for i, (a, b) in enumerate(itertools.pairwise(names), start=1)
     )
     return f'<?xml version="1.0"?><robot name="handmade">{"".join(links)}{joints}</robot>'
+
+
+def arm_variant_text(products: bool = True, coms: tuple[float, float, float] = (0.15, 0.675, 0.675)) -> str:
+    """The arm's URDF with other CoM positions and (physical) products of inertia."""
+    from spacearm_pin import default_urdf_path
+
+    text = default_urdf_path().read_text()
+    for link, com in zip(("link1", "link2", "link3"), coms, strict=True):
+        start = text.index(f'<link name="{link}">')
+        origin = text.index('<origin xyz="', start)
+        end = text.index('"', origin + len('<origin xyz="'))
+        text = text[: origin + len('<origin xyz="')] + f"{com} 0 0" + text[end:]
+    if products:
+        good = 'ixx="0.6889" ixy="0.01" ixz="-0.02" iyy="0.6869" iyz="0.015" izz="0.6869"'
+        text = text.replace('ixx="0.6889" ixy="0" ixz="0" iyy="0.6869" iyz="0" izz="0.6869"', good)
+    return text
+
+
+#: A hand-made tree: negative and skewed axes, a prismatic joint, a continuous joint, a fixed
+#: joint carrying mass in mid-chain, and two branches.
+TREE_URDF = """<?xml version="1.0"?>
+<robot name="tree">
+  <link name="base"/>
+  <joint name="a" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0.1 0.0 0.2" rpy="0.1 -0.2 0.3"/><axis xyz="0 0 -1"/>
+    <limit lower="-2" upper="2" effort="10" velocity="2"/></joint>
+  <link name="l1"><inertial><origin xyz="0.05 0.01 0.1" rpy="0.2 0.1 0"/><mass value="2.0"/>
+    <inertia ixx="0.02" ixy="0.001" ixz="0.0" iyy="0.03" iyz="-0.002" izz="0.025"/></inertial></link>
+  <joint name="b" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.0 0.1 0.3" rpy="0 0.4 0"/><axis xyz="0.6 0 0.8"/>
+    <limit lower="-0.2" upper="0.3" effort="50" velocity="0.5"/></joint>
+  <link name="l2"><inertial><origin xyz="0.1 0 0" rpy="0 0 0"/><mass value="1.5"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.012" iyz="0" izz="0.015"/></inertial></link>
+  <joint name="fixed_mid" type="fixed"><parent link="l2"/><child link="l2b"/>
+    <origin xyz="0.2 0 0.05" rpy="0.3 0 0"/></joint>
+  <link name="l2b"><inertial><origin xyz="0.02 0 0" rpy="0 0 0"/><mass value="0.7"/>
+    <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.006"/></inertial></link>
+  <joint name="c" type="continuous"><parent link="l2b"/><child link="l3"/>
+    <origin xyz="0.1 0 0" rpy="0 0 0.5"/><axis xyz="1 -1 1"/></joint>
+  <link name="l3"><inertial><origin xyz="0.0 0.1 0.05" rpy="0 0 0"/><mass value="1.0"/>
+    <inertia ixx="0.008" ixy="0.0005" ixz="0.0" iyy="0.006" iyz="0" izz="0.007"/></inertial></link>
+  <joint name="d" type="revolute"><parent link="l1"/><child link="l4"/>
+    <origin xyz="-0.1 0 0.1" rpy="0 0 0"/><axis xyz="0 -1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="10" velocity="2"/></joint>
+  <link name="l4"><inertial><origin xyz="0 0 0.15" rpy="0 0 0"/><mass value="0.9"/>
+    <inertia ixx="0.006" ixy="0" ixz="0" iyy="0.006" iyz="0" izz="0.002"/></inertial></link>
+</robot>
+"""

@@ -30,7 +30,7 @@ from .arm import ArmParams
 
 def _tensor_terms(inertia: np.ndarray, s: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, ...]:
     """A(t), A'(t), B(t), B'(t) of one link (see the module docstring), from s = sin t, c = cos t."""
-    ixx, iyy, izz = inertia[0, 0], inertia[1, 1], inertia[2, 2]
+    ixx, izz = inertia[0, 0], inertia[2, 2]
     ixy, ixz, iyz = inertia[0, 1], inertia[0, 2], inertia[1, 2]
     a = ixx * s**2 + izz * c**2 + 2 * ixz * s * c
     da = 2 * (ixx - izz) * s * c + 2 * ixz * (c**2 - s**2)
@@ -110,9 +110,7 @@ def christoffel(dm: np.ndarray) -> np.ndarray:
     Returns:
         ``Gamma[:, k, i, j] = 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k)``, shape (N, n, n, n).
     """
-    return 0.5 * (
-        np.einsum("nikj->nkij", dm) + np.einsum("njki->nkij", dm) - np.einsum("nkij->nkij", dm)
-    )
+    return 0.5 * (np.einsum("nikj->nkij", dm) + np.einsum("njki->nkij", dm) - np.einsum("nkij->nkij", dm))
 
 
 class ClosedFormArm:
@@ -157,8 +155,10 @@ class ClosedFormArm:
         velocity = np.empty_like(v)
         velocity[:, 0] = m00 * v0 + m01 * v1 + m02 * v2
         velocity[:, 1] = m01 * v0 + m11 * v1 + m12 * v2 - 0.5 * v0 * (a00 * v0 + 2 * a01 * v1 + 2 * a02 * v2)
-        velocity[:, 2] = m02 * v0 + m12 * v1 - 0.5 * (
-            b00 * v0 * v0 + 2 * b01 * v0 * v1 + 2 * b02 * v0 * v2 + b11 * v1 * v1 + 2 * b12 * v1 * v2
+        velocity[:, 2] = (
+            m02 * v0
+            + m12 * v1
+            - 0.5 * (b00 * v0 * v0 + 2 * b01 * v0 * v1 + 2 * b02 * v0 * v2 + b11 * v1 * v1 + 2 * b12 * v1 * v2)
         )
         return inertial, velocity, np.zeros_like(inertial)
 

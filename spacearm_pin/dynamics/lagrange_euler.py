@@ -216,9 +216,7 @@ class LagrangeEuler:
                 d = self._related(j, k)
                 if d is None:
                     continue
-                mm[:, j, k] = mm[:, k, j] = np.einsum(
-                    "nab,nbc,nac->n", twists[:, j], composite[:, d], twists[:, k]
-                )
+                mm[:, j, k] = mm[:, k, j] = np.einsum("nab,nbc,nac->n", twists[:, j], composite[:, d], twists[:, k])
         return mm
 
     def velocity_tensor(self, q: np.ndarray) -> np.ndarray:

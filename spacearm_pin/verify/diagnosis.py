@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: Most terms reported per fitted function.
-MAX_TERMS_PER_FIT = 4
+MAX_TERMS_PER_FIT = 6
 #: Stop adding terms when the fit explains this share of the residual's energy.
 FIT_TARGET_R2 = 1.0 - 1e-9
 #: Coefficients below this share of the largest are dropped from the hint.
@@ -52,13 +52,16 @@ class Term:
         return "·".join(parts)
 
 
-def trig_basis(q: np.ndarray, parents: list[int], prismatic: list[bool]) -> tuple[np.ndarray, list[str]]:
+def trig_basis(
+    q: np.ndarray, parents: list[int], prismatic: list[bool], degree: int = 2
+) -> tuple[np.ndarray, list[str]]:
     """Candidate functions of the joint positions.
 
     Args:
         q: joint positions [rad or m], shape (N, nv).
         parents: per joint, the index of its parent joint (-1 at the base).
         prismatic: per joint, True for a prismatic joint.
+        degree: 1 for single factors only, 2 for products of two factors too.
 
     Returns:
         ``(values, names)``: values shape (N, K), and a name per column.
@@ -79,6 +82,8 @@ def trig_basis(q: np.ndarray, parents: list[int], prismatic: list[bool]) -> tupl
     for name, col in factors:
         names.append(name)
         columns.append(col)
+    if degree < 2:
+        return np.column_stack(columns), names
     for (na, ca), (nb, cb) in itertools.combinations_with_replacement(factors, 2):
         names.append(f"{na}*{nb}" if na != nb else f"{na}^2")
         columns.append(ca * cb)
@@ -139,3 +144,46 @@ def diagnose_function(
         for k, c in zip(columns, coef, strict=True)
     ]
     return sorted(terms, key=lambda t: -t.typical), r2
+
+
+def velocity_monomials(v: np.ndarray, degree: int) -> tuple[np.ndarray, list[str]]:
+    """All monomials of the joint velocities of one degree, e.g. ``qd2^2*qd3^2``.
+
+    Args:
+        v: joint velocities, shape (N, nv).
+        degree: the degree.
+
+    Returns:
+        ``(values, names)``, values shape (N, M).
+    """
+    columns, names = [], []
+    for combo in itertools.combinations_with_replacement(range(v.shape[1]), degree):
+        columns.append(np.prod(v[:, list(combo)], axis=1))
+        counts = {j: combo.count(j) for j in sorted(set(combo))}
+        names.append("*".join(f"qd{j + 1}" + (f"^{c}" if c > 1 else "") for j, c in counts.items()))
+    return np.column_stack(columns), names
+
+
+def diagnose_products(
+    basis: np.ndarray, names: list[str], motions: np.ndarray, motion_names: list[str], target: np.ndarray
+) -> tuple[list[Term], np.ndarray]:
+    """Fit a residual over products ``basis column x motion column`` (for non-quadratic parts).
+
+    Returns:
+        ``(terms, predicted)``: ranked terms and the fitted values at the states, shape (N,).
+    """
+    product = (basis[:, :, None] * motions[:, None, :]).reshape(len(target), -1)
+    columns, coef, _ = fit_sparse(product, target)
+    terms = []
+    for c, value in zip(columns, coef, strict=True):
+        k, m = divmod(c, motions.shape[1])
+        terms.append(
+            Term(
+                float(value),
+                names[k],
+                motion_names[m],
+                float(abs(value) * np.sqrt(np.mean(product[:, c] ** 2))),
+            )
+        )
+    predicted = product[:, columns] @ coef if columns else np.zeros(len(target))
+    return sorted(terms, key=lambda t: -t.typical), predicted

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..exceptions import SpacearmError
 from ..model import load_robot
-from .diagnosis import Term, diagnose_function, trig_basis
+from .diagnosis import Term, diagnose_function, diagnose_products, trig_basis, velocity_monomials
 from .models import DynamicsModel
 from .reference import PinocchioReference
 from .states import StateSet, sample_states
@@ -292,14 +292,20 @@ def _detail(
     diagnose: bool,
 ) -> None:
     """Pair split, acceleration split, non-quadratic check and diagnosis on the detail states."""
-    idx = np.concatenate([np.arange(min(DETAIL_STATES, states.random_count)), np.arange(states.random_count, len(states))])
+    idx = np.concatenate(
+        [np.arange(min(DETAIL_STATES, states.random_count)), np.arange(states.random_count, len(states))]
+    )
     q, v, a = states.q[idx], states.v[idx], states.a[idx]
     nv = q.shape[1]
 
     def ref_velocity(qq: np.ndarray, vv: np.ndarray) -> np.ndarray:
         return reference.terms(qq, vv, np.zeros_like(vv))[1]
 
-    d_pairs = _pair_coefficients(model.velocity_torques, q) - _pair_coefficients(ref_velocity, q)
+    def quadratic_part(qq: np.ndarray, vv: np.ndarray) -> np.ndarray:
+        # With f = f2 + f4 (degrees 2 and 4 in qd): f2 = (16 f(qd) - f(2 qd)) / 12.
+        return (16 * model.velocity_torques(qq, vv) - model.velocity_torques(qq, 2 * vv)) / 12
+
+    d_pairs = _pair_coefficients(quadratic_part, q) - _pair_coefficients(ref_velocity, q)
     d_mass = model.mass_matrix(q) - np.stack(
         [reference.terms(q, np.zeros_like(q), np.eye(nv)[[j] * len(q)])[0] for j in range(nv)], axis=2
     )
@@ -309,26 +315,40 @@ def _detail(
     pair_motion = np.stack([v[:, i] * v[:, j] for i, j in pairs], axis=1)
     residual = (model.terms(q, v, a)[3]) - reference.terms(q, v, a)[3]
     basis, names = (None, None)
+    parents = [int(robot.model.parents[j + 1]) - 1 for j in range(nv)]
+    prismatic = [robot.model.joints[j + 1].shortname().startswith("JointModelP") for j in range(nv)]
     for jr in joints:
         k = jr.joint - 1
         tol = rtol * jr.scale + atol
-        jr.pairs = {(i + 1, j + 1): float(np.max(np.abs(d_pairs[:, k, p] * pair_motion[:, p]))) for p, (i, j) in enumerate(pairs)}
+        jr.pairs = {
+            (i + 1, j + 1): float(np.max(np.abs(d_pairs[:, k, p] * pair_motion[:, p])))
+            for p, (i, j) in enumerate(pairs)
+        }
         jr.accelerations = {j + 1: float(np.max(np.abs(d_mass[:, k, j] * a[:, j]))) for j in range(nv)}
         jr.nonquadratic_max_abs = float(np.max(np.abs(nonquad[:, k])))
         if jr.ok or not diagnose:
             continue
         if basis is None:
-            parents = [int(robot.model.parents[j + 1]) - 1 for j in range(nv)]
-            prismatic = [robot.model.joints[j + 1].shortname().startswith("JointModelP") for j in range(nv)]
             basis, names = trig_basis(q, parents, prismatic)
         terms: list[Term] = []
         predicted = np.zeros(len(q))
         candidates = [(d_mass[:, k, j], f"qdd{j + 1}", a[:, j], jr.accelerations[j + 1]) for j in range(nv)]
         candidates += [
-            (d_pairs[:, k, p], f"qd{i + 1}^2" if i == j else f"qd{i + 1}*qd{j + 1}", pair_motion[:, p], jr.pairs[(i + 1, j + 1)])
+            (
+                d_pairs[:, k, p],
+                f"qd{i + 1}^2" if i == j else f"qd{i + 1}*qd{j + 1}",
+                pair_motion[:, p],
+                jr.pairs[(i + 1, j + 1)],
+            )
             for p, (i, j) in enumerate(pairs)
         ]
         candidates.append((d_grav[:, k], "", np.ones(len(q)), float(np.max(np.abs(d_grav[:, k])))))
+        if jr.nonquadratic_max_abs > tol:
+            basis1, names1 = trig_basis(q, parents, prismatic, degree=1)
+            monomials, monomial_names = velocity_monomials(v, 4)
+            found, fitted = diagnose_products(basis1, names1, monomials, monomial_names, nonquad[:, k] / 12)
+            terms += found
+            predicted += fitted
         for target, motion, motion_values, size in candidates:
             if size <= tol:
                 continue

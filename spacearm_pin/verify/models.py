@@ -151,7 +151,9 @@ class DynamicsModel:
     def gravity_torques(self, q: Array) -> Array:
         """Gravity part [SI], shape (N, nv)."""
         zeros = np.zeros_like(q)
-        return self.terms(q, zeros, zeros)[2] if self._structured is not None else self.inverse_dynamics(q, zeros, zeros)
+        return (
+            self.terms(q, zeros, zeros)[2] if self._structured is not None else self.inverse_dynamics(q, zeros, zeros)
+        )
 
     def mass_matrix(self, q: Array) -> Array:
         """M(q) [SI], shape (N, nv, nv): given, or from unit accelerations."""

@@ -79,9 +79,7 @@ class PinocchioReference:
         n = q.shape[0]
         tau = np.empty((self.model.nv, n))
         qp = np.ascontiguousarray(configuration_from_angles(self.model, q).T)
-        pin.rneaInParallel(
-            self.jobs, self.pool, qp, np.ascontiguousarray(v.T), np.ascontiguousarray(a.T), tau
-        )
+        pin.rneaInParallel(self.jobs, self.pool, qp, np.ascontiguousarray(v.T), np.ascontiguousarray(a.T), tau)
         return tau.T
 
     def terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, ...]:

@@ -139,5 +139,9 @@ def report_to_markdown(report: VerificationReport) -> str:
         for c in report.structural:
             result = "n/a" if c.passed is None else ("pass" if c.passed else "**fail**")
             out.append(f"| {c.name} | {result} | {c.detail} |")
-    out += ["", "The hints are least-squares fits over trigonometric candidate terms: a hint, not a proof.", ""]
+    out += [
+        "",
+        "The hints are least-squares fits over trigonometric candidate terms: a hint, not a proof.",
+        "",
+    ]
     return "\n".join(out)

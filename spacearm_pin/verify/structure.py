@@ -158,7 +158,9 @@ def _rk4(rhs, y0: np.ndarray, duration: float, steps: int) -> np.ndarray:
     return y
 
 
-def _energy_balance(model: DynamicsModel, q0: np.ndarray, v0: np.ndarray, tau_scale: float, seed: int) -> StructuralCheck:
+def _energy_balance(
+    model: DynamicsModel, q0: np.ndarray, v0: np.ndarray, tau_scale: float, seed: int
+) -> StructuralCheck:
     """Energy balance of ``ENERGY_MOTIONS`` motions of the model, integrated as one batch."""
     nv = q0.shape[1]
     gen = np.random.default_rng(seed + 1)
