@@ -10,53 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import SpacearmError
-
-
-def configuration_from_angles(model: pin.Model, angles: np.ndarray) -> np.ndarray:
-    """Pinocchio configurations from angle coordinates.
-
-    Continuous joints are stored by Pinocchio as (cos, sin) pairs; every other one-DOF joint
-    keeps its coordinate.
-
-    Args:
-        model: Pinocchio model with one-DOF joints.
-        angles: joint positions [rad or m], shape (N, nv).
-
-    Returns:
-        Configurations, shape (N, nq).
-
-    Raises:
-        SpacearmError: a joint with several degrees of freedom (floating base, spherical...).
-    """
-    angles = np.atleast_2d(angles)
-    if model.nq == model.nv:
-        return angles
-    out = np.empty((angles.shape[0], model.nq))
-    for joint in model.joints[1:]:
-        iq, iv = joint.idx_q, joint.idx_v
-        if joint.nv != 1:
-            raise SpacearmError(f"joint {model.names[joint.id]} has {joint.nv} DOF: only one-DOF joints are supported")
-        if joint.nq == 2:
-            out[:, iq] = np.cos(angles[:, iv])
-            out[:, iq + 1] = np.sin(angles[:, iv])
-        else:
-            out[:, iq] = angles[:, iv]
-    return out
-
-
-def check_one_dof_joints(model: pin.Model) -> None:
-    """Raise unless every joint of the model has exactly one degree of freedom.
-
-    Raises:
-        SpacearmError: names the first joint with several DOF (floating base, planar, ...).
-    """
-    for joint in model.joints[1:]:
-        if joint.nv != 1:
-            raise SpacearmError(
-                f"joint {model.names[joint.id]} ({joint.shortname()}) has {joint.nv} DOF: "
-                "only fixed-base robots with one-DOF joints are supported"
-            )
+from ..batch import BatchRnea, configuration_from_angles
 
 
 class PinocchioReference:
@@ -68,19 +22,13 @@ class PinocchioReference:
     """
 
     def __init__(self, model: pin.Model, jobs: int = 1):
-        check_one_dof_joints(model)
         self.model = model
-        self.jobs = max(1, int(jobs))
-        self.pool = pin.ModelPool(model, self.jobs)
+        self.batch = BatchRnea(model, jobs=jobs)
         self.zero_gravity = not np.any(model.gravity.linear)
 
     def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Batched RNEA: torques [SI], shape (N, nv), for angle coordinates of shape (N, nv)."""
-        n = q.shape[0]
-        tau = np.empty((self.model.nv, n))
-        qp = np.ascontiguousarray(configuration_from_angles(self.model, q).T)
-        pin.rneaInParallel(self.jobs, self.pool, qp, np.ascontiguousarray(v.T), np.ascontiguousarray(a.T), tau)
-        return tau.T
+        return self.batch(q, v, a)
 
     def terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, ...]:
         """Inertial, velocity and gravity parts and the total [SI], each (N, nv)."""

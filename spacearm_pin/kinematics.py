@@ -1,0 +1,234 @@
+"""Kinematics: forward kinematics, analytic IK of the arm, numerical IK of any URDF frame.
+
+Analytic IK of the paper's arm: ``theta1`` points the vertical plane of links 2 and 3 at the
+target (or away from it, the ``theta1 +- pi`` family), then links 2 and 3 solve a planar
+two-link problem (elbow up or down). Every branch is filtered by the joint ranges and the
+one nearest a given configuration is returned. Numerical IK (damped least squares with
+joint limits, Pinocchio frame Jacobians) works on any URDF frame and cross-checks it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .dynamics.arm import ArmParams
+from .exceptions import SpacearmError
+
+#: Reach tolerance [m]: a target this far outside the workspace still counts as on its boundary.
+REACH_TOL = 1e-9
+#: Joint-range tolerance [rad]: a solution this far outside a range is clipped onto it.
+RANGE_TOL = 1e-9
+#: Position tolerance [m] of the numerical IK.
+NUMERICAL_IK_TOL = 1e-10
+#: Damping of the numerical IK (damped least squares).
+NUMERICAL_IK_DAMPING = 1e-6
+#: Iteration limit of the numerical IK.
+NUMERICAL_IK_ITERATIONS = 200
+
+
+class UnreachableError(SpacearmError):
+    """A target position the arm cannot reach.
+
+    Attributes:
+        target: the target [m] in the base frame, shape (3,).
+        reason: ``"outside the workspace"`` or ``"outside the joint ranges"``.
+        excess: how far outside [m] (workspace) or [rad] (joint ranges).
+        detail: a sentence with the numbers.
+    """
+
+    def __init__(self, target: np.ndarray, reason: str, excess: float, detail: str):
+        self.target = np.asarray(target, dtype=float)
+        self.reason = reason
+        self.excess = float(excess)
+        self.detail = detail
+        xyz = ", ".join(f"{x:.4g}" for x in self.target)
+        super().__init__(f"target ({xyz}) m is {reason}: {detail}")
+
+
+class ArmKinematics:
+    """Forward and inverse kinematics of the paper's arm.
+
+    Args:
+        params: the arm's parameters (lengths l1, l2, l3 [m]).
+        lower: lower joint limits [rad], shape (3,).
+        upper: upper joint limits [rad], shape (3,).
+    """
+
+    def __init__(self, params: ArmParams, lower: np.ndarray, upper: np.ndarray):
+        self.l1, self.l2, self.l3 = (float(x) for x in params.l)
+        self.lower = np.asarray(lower, dtype=float)
+        self.upper = np.asarray(upper, dtype=float)
+
+    @classmethod
+    def from_model(cls, model: pin.Model) -> ArmKinematics:
+        """Build from a Pinocchio model of the arm (limits from the URDF)."""
+        return cls(ArmParams.from_model(model), model.lowerPositionLimit.copy(), model.upperPositionLimit.copy())
+
+    def tool_position(self, q: np.ndarray) -> np.ndarray:
+        """Tool position [m] in the base frame (eq. 4 geometry).
+
+        Args:
+            q: joint angles [rad], shape (3,) or (N, 3).
+
+        Returns:
+            ``p_tool_in_base`` [m], same leading shape as ``q``.
+        """
+        q = np.asarray(q, dtype=float)
+        t1, t2, t3 = q[..., 0], q[..., 1], q[..., 2]
+        radius = self.l1 + self.l2 * np.cos(t2) + self.l3 * np.cos(t2 + t3)
+        height = self.l2 * np.sin(t2) + self.l3 * np.sin(t2 + t3)
+        return np.stack([radius * np.cos(t1), radius * np.sin(t1), height], axis=-1)
+
+    def tool_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Tool linear velocity [m/s] in the base frame, same shape as ``q``.
+
+        Args:
+            q: joint angles [rad], shape (3,) or (N, 3).
+            v: joint velocities [rad/s], same shape.
+        """
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        t1, t2, t3 = q[..., 0], q[..., 1], q[..., 2]
+        d1, d2, d3 = v[..., 0], v[..., 1], v[..., 2]
+        c1, s1 = np.cos(t1), np.sin(t1)
+        radius = self.l1 + self.l2 * np.cos(t2) + self.l3 * np.cos(t2 + t3)
+        d_radius = -self.l2 * np.sin(t2) * d2 - self.l3 * np.sin(t2 + t3) * (d2 + d3)
+        d_height = self.l2 * np.cos(t2) * d2 + self.l3 * np.cos(t2 + t3) * (d2 + d3)
+        return np.stack([d_radius * c1 - radius * s1 * d1, d_radius * s1 + radius * c1 * d1, d_height], axis=-1)
+
+    def ik_solutions(self, p_tool_in_base: np.ndarray, q_near: np.ndarray | None = None) -> list[np.ndarray]:
+        """Every IK branch for a tool position, joint ranges ignored.
+
+        Args:
+            p_tool_in_base: target [m] in the base frame, shape (3,).
+            q_near: configuration [rad] whose theta1 is used on the vertical axis (x = y = 0).
+
+        Returns:
+            Solutions [rad], each shape (3,): theta1 and theta1 - pi / + pi families, elbow
+            up and down (duplicates removed). Empty when the target is out of reach.
+        """
+        x, y, z = (float(c) for c in p_tool_in_base)
+        horizontal = np.hypot(x, y)
+        base = float(q_near[0]) if (q_near is not None and horizontal < REACH_TOL) else np.arctan2(y, x)
+        out: list[np.ndarray] = []
+        for t1, radius in ((base, horizontal), (base - np.pi, -horizontal), (base + np.pi, -horizontal)):
+            rho = radius - self.l1
+            cos3 = (rho * rho + z * z - self.l2**2 - self.l3**2) / (2 * self.l2 * self.l3)
+            if abs(cos3) > 1 + REACH_TOL / (self.l2 * self.l3):
+                continue
+            cos3 = float(np.clip(cos3, -1.0, 1.0))
+            for t3 in {np.arccos(cos3), -np.arccos(cos3)}:
+                t2 = np.arctan2(z, rho) - np.arctan2(self.l3 * np.sin(t3), self.l2 + self.l3 * np.cos(t3))
+                t2 = (t2 + np.pi) % (2 * np.pi) - np.pi
+                out.append(np.array([t1, t2, t3]))
+        return out
+
+    def _workspace_excess(self, p: np.ndarray) -> float:
+        """Distance [m] from the target to the reachable set (zero inside)."""
+        horizontal = np.hypot(p[0], p[1])
+        best = np.inf
+        for radius in (horizontal, -horizontal):
+            dist = np.hypot(radius - self.l1, p[2])
+            outer, inner = self.l2 + self.l3, abs(self.l2 - self.l3)
+            best = min(best, max(dist - outer, inner - dist, 0.0))
+        return float(best)
+
+    def inverse(self, p_tool_in_base: np.ndarray, q_near: np.ndarray | None = None) -> np.ndarray:
+        """The IK solution within the joint ranges nearest a configuration.
+
+        Args:
+            p_tool_in_base: target [m] in the base frame, shape (3,).
+            q_near: current configuration [rad], shape (3,); default zero.
+
+        Returns:
+            Joint angles [rad], shape (3,).
+
+        Raises:
+            UnreachableError: outside the workspace (by how many metres), or reachable only
+                outside the joint ranges (by how many radians, for which joint).
+        """
+        p = np.asarray(p_tool_in_base, dtype=float).reshape(3)
+        near = np.zeros(3) if q_near is None else np.asarray(q_near, dtype=float)
+        solutions = self.ik_solutions(p, near)
+        if not solutions:
+            excess = self._workspace_excess(p)
+            raise UnreachableError(
+                p,
+                "outside the workspace",
+                excess,
+                f"{excess:.4g} m beyond the reach of links 2-3 ({self.l2 + self.l3:.4g} m from joint 2)",
+            )
+        inside = []
+        best_violation = (np.inf, None, None)
+        for sol in solutions:
+            violation = np.maximum(self.lower - sol, sol - self.upper)
+            worst = int(np.argmax(violation))
+            if violation[worst] <= RANGE_TOL:
+                inside.append(np.clip(sol, self.lower, self.upper))
+            elif violation[worst] < best_violation[0]:
+                best_violation = (float(violation[worst]), worst, sol)
+        if not inside:
+            excess, joint, sol = best_violation
+            raise UnreachableError(
+                p,
+                "outside the joint ranges",
+                excess,
+                f"the nearest solution q = {np.round(sol, 4).tolist()} rad exceeds joint {joint + 1}'s range "
+                f"[{self.lower[joint]:.4g}, {self.upper[joint]:.4g}] by {excess:.4g} rad",
+            )
+        return min(inside, key=lambda s: float(np.linalg.norm(s - near)))
+
+
+@dataclass(frozen=True)
+class NumericalIkResult:
+    """Result of :func:`numerical_ik`.
+
+    Attributes:
+        q: configuration (Pinocchio's, shape (nq,)).
+        error: remaining position error [m].
+        iterations: iterations used.
+        converged: True when ``error <= NUMERICAL_IK_TOL``.
+    """
+
+    q: np.ndarray
+    error: float
+    iterations: int
+    converged: bool
+
+
+def numerical_ik(
+    model: pin.Model, frame: str, p_frame_in_base: np.ndarray, q_start: np.ndarray | None = None
+) -> NumericalIkResult:
+    """Position IK of any frame by damped least squares with joint limits.
+
+    Args:
+        model: Pinocchio model.
+        frame: frame name (e.g. ``tool``).
+        p_frame_in_base: target position [m] of the frame in the base (world) frame, (3,).
+        q_start: initial configuration, shape (nq,); default neutral.
+
+    Returns:
+        The result; check ``converged``.
+    """
+    data = model.createData()
+    frame_id = model.getFrameId(frame)
+    if frame_id >= model.nframes:
+        raise SpacearmError(f"frame {frame!r} not in the model")
+    q = pin.neutral(model) if q_start is None else np.asarray(q_start, dtype=float).copy()
+    target = np.asarray(p_frame_in_base, dtype=float).reshape(3)
+    lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+    bounded = np.isfinite(lower) & np.isfinite(upper) & (upper - lower < 1e6)
+    error = np.inf
+    for it in range(1, NUMERICAL_IK_ITERATIONS + 1):
+        pin.framesForwardKinematics(model, data, q)
+        residual = target - data.oMf[frame_id].translation
+        error = float(np.linalg.norm(residual))
+        if error <= NUMERICAL_IK_TOL:
+            return NumericalIkResult(q, error, it, True)
+        jac = pin.computeFrameJacobian(model, data, q, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        step = jac.T @ np.linalg.solve(jac @ jac.T + NUMERICAL_IK_DAMPING**2 * np.eye(3), residual)
+        q = pin.integrate(model, q, step)
+        q[bounded] = np.clip(q[bounded], lower[bounded], upper[bounded])
+    return NumericalIkResult(q, error, NUMERICAL_IK_ITERATIONS, error <= NUMERICAL_IK_TOL)
