@@ -1,0 +1,114 @@
+"""The comparison the paper does not make: its planners driving the real arm.
+
+Each planner's point sequence becomes a motion of the arm: the points are timed (the paper's
+1 s per point, or scaled so that the peak tip speed is table 1's 0.3 m/s), turned into joint
+waypoints by IK (nearest branch), joined by the smooth waypoint trajectory
+(:func:`~spacearm_pin.trajectory.through_waypoints`) and fed to Pinocchio's RNEA. Figures:
+peak tip speed, peak joint torque, peak power (sum of absolute joint powers), time to get
+inside the capture tolerance and the final error.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .batch import BatchRnea
+from .kinematics import ArmKinematics
+from .model import Robot
+from .planners import Plan, bisection_plan, linear_plan, smooth_plan
+from .torques import CAPTURE_TOLERANCE, PEAK_POWER_LIMIT, TIP_SPEED_LIMIT, knot_times_for_speed
+from .trajectory import sample_times, through_waypoints
+
+#: Output rate [Hz] of the compared motions.
+COMPARISON_RATE = 100.0
+#: The paper's time per point [s].
+PAPER_STEP = 1.0
+#: Interpolation points of the equal-spacing line (as in the paper's example).
+LINEAR_POINTS = 100
+#: Bisection precision xi [m] on the real arm: a tenth of the capture tolerance.
+BISECTION_TOL = CAPTURE_TOLERANCE / 10
+#: Points per second of our smooth planner in the comparison [Hz].
+SMOOTH_RATE = 50.0
+#: Our planner cruises this much below the limit: joint-space interpolation between its
+#: points (IK at 50 Hz) wobbles the tip speed by a few 1e-5 of it.
+SMOOTH_SPEED_MARGIN = 0.999
+
+
+def motion_metrics(
+    robot: Robot, kin: ArmKinematics, q_start: np.ndarray, plan: Plan, timing: str, rate: float = COMPARISON_RATE
+) -> dict[str, Any]:
+    """Drive the arm through a plan's points and measure the motion.
+
+    Args:
+        robot: the arm.
+        kin: its kinematics.
+        q_start: start configuration [rad], shape (3,) (its tool position is ``plan.start``).
+        plan: the planner's points.
+        timing: ``paper`` (1 s per point), ``speed`` (peak tip speed = 0.3 m/s) or ``plan``
+            (the plan's own times).
+        rate: output rate [Hz].
+
+    Returns:
+        JSON-ready figures, plus the sampled ``t``, ``p_tool``, ``q`` and ``tau`` arrays under
+        the key ``_arrays``.
+    """
+    q_knots = [np.asarray(q_start, float)]
+    for p in plan.points:
+        q_knots.append(kin.inverse(p, q_knots[-1]))
+    q_knots = np.array(q_knots)
+    if timing == "paper":
+        t_knots = np.arange(len(q_knots)) * PAPER_STEP
+    elif timing == "plan":
+        t_knots = np.concatenate([[0.0], plan.times])
+    else:
+        t_knots = knot_times_for_speed(q_knots, kin, TIP_SPEED_LIMIT, list(range(len(q_knots))), "plan")
+    t = sample_times(float(t_knots[-1]), rate, extra=t_knots)
+    traj = through_waypoints(t_knots, q_knots, t)
+    tau = BatchRnea(robot.model)(traj.q, traj.qd, traj.qdd)
+    p_tool = kin.tool_position(traj.q)
+    tip_speed = np.linalg.norm(kin.tool_velocity(traj.q, traj.qd), axis=1)
+    power = np.sum(np.abs(tau * traj.qd), axis=1)
+    dist = np.linalg.norm(p_tool - plan.goal, axis=1)
+    inside = np.flatnonzero(dist <= CAPTURE_TOLERANCE)
+    return {
+        "method": plan.method,
+        "timing": timing,
+        "points": plan.count,
+        "duration_s": float(t[-1]),
+        "peak_tip_speed_m_s": float(np.max(tip_speed)),
+        "tip_speed_ok": bool(np.max(tip_speed) <= TIP_SPEED_LIMIT * (1 + 1e-6)),
+        "peak_torque_Nm": float(np.max(np.abs(tau))),
+        "peak_power_W": float(np.max(power)),
+        "power_ok": bool(np.max(power) <= PEAK_POWER_LIMIT),
+        "capture_time_s": float(t[inside[0]]) if inside.size else None,
+        "final_error_m": float(dist[-1]),
+        "_arrays": {"t": t, "p_tool": p_tool, "q": traj.q, "tau": tau, "tip_speed": tip_speed},
+    }
+
+
+def compare_planners(robot: Robot, q_start: np.ndarray, goal: np.ndarray) -> list[dict[str, Any]]:
+    """Linear and bisection (paper timing and speed-limited) against our smooth planner.
+
+    Args:
+        robot: the arm.
+        q_start: start configuration [rad], shape (3,).
+        goal: goal tool position [m] in the base frame, shape (3,).
+
+    Returns:
+        One figure dictionary per (planner, timing), with a ``label``.
+    """
+    kin = ArmKinematics.from_model(robot.model)
+    start = kin.tool_position(np.asarray(q_start, float))
+    kin.inverse(goal, q_start)  # raises UnreachableError early when the goal is out of reach
+    rows = []
+    for plan in (linear_plan(start, goal, LINEAR_POINTS), bisection_plan(start, goal, BISECTION_TOL)):
+        for timing in ("paper", "speed"):
+            row = motion_metrics(robot, kin, q_start, plan, timing)
+            row["label"] = f"{plan.method}, {'1 s/point' if timing == 'paper' else '0.3 m/s'}"
+            rows.append(row)
+    row = motion_metrics(robot, kin, q_start, smooth_plan(start, goal, SMOOTH_SPEED_MARGIN * TIP_SPEED_LIMIT, rate=SMOOTH_RATE), "plan")
+    row["label"] = "smooth (ours)"
+    rows.append(row)
+    return rows

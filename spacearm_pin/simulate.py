@@ -1,0 +1,203 @@
+"""Forward simulation from torque inputs (paper sec. 2.1): ``solve_ivp`` on Pinocchio's ABA.
+
+The state is ``(q, qd, W)`` with ``W = int tau . qd dt`` the work of the joint torques, so the
+energy balance ``W = T(end) - T(0)`` (zero gravity; with gravity the potential is added)
+comes out of the same integration. Joint-range events report when a joint leaves its range
+and can stop the simulation there. A hand model (any
+:class:`~spacearm_pin.verify.models.DynamicsModel`) can replace ABA for comparison.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import SpacearmError
+
+#: Default relative and absolute tolerances of ``solve_ivp``.
+SIM_RTOL, SIM_ATOL = 1e-9, 1e-11
+
+TorqueInput = np.ndarray | Sequence[tuple[float, Sequence[float]]] | Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class RangeEvent:
+    """A joint leaving its range.
+
+    Attributes:
+        t: time [s].
+        joint: 1-based joint index.
+        bound: ``lower`` or ``upper``.
+        limit: the limit [rad].
+    """
+
+    t: float
+    joint: int
+    bound: str
+    limit: float
+
+
+@dataclass
+class SimulationResult:
+    """Result of :func:`simulate`.
+
+    Attributes:
+        t: output times [s], shape (N,).
+        q: joint angles [rad], shape (N, nv).
+        v: joint velocities [rad/s], shape (N, nv).
+        tau: applied torques [N m], shape (N, nv).
+        events: joint-range events, in time order.
+        stopped: True when stopped at the first range event.
+        work: work of the torques [J] at each output time, shape (N,).
+        kinetic: kinetic energy [J] (Pinocchio) at each output time, shape (N,).
+        potential: potential energy [J] (Pinocchio, zero in micro-gravity), shape (N,).
+        model_name: ``aba`` or the hand model's name.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    events: list[RangeEvent] = field(default_factory=list)
+    stopped: bool = False
+    work: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    kinetic: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    potential: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    model_name: str = "aba"
+
+    @property
+    def energy_error(self) -> float:
+        """Largest ``|W - (T + V - T0 - V0)|`` [J] over the output times."""
+        balance = self.work - (self.kinetic + self.potential - self.kinetic[0] - self.potential[0])
+        return float(np.max(np.abs(balance)))
+
+
+def torque_function(torque: TorqueInput, nv: int) -> Callable[[float, np.ndarray, np.ndarray], np.ndarray]:
+    """Normalise a torque input to ``tau(t, q, qd)``.
+
+    Args:
+        torque: constant torques [N m] (shape (nv,)); a piecewise-constant schedule
+            ``[(t_start, torques), ...]`` (t_start [s] increasing, the first 0); or a
+            function ``tau(t, q, qd)``.
+        nv: number of joints.
+
+    Raises:
+        SpacearmError: wrong lengths or an unordered schedule.
+    """
+    if callable(torque):
+        return torque
+    arr = np.asarray(torque, dtype=object)
+    if arr.ndim == 1 and len(arr) == nv and all(np.isscalar(x) for x in arr):
+        const = np.asarray(torque, dtype=float)
+        return lambda t, q, v: const
+    starts = np.array([float(s) for s, _ in torque])
+    values = np.array([np.asarray(v, dtype=float) for _, v in torque])
+    if values.ndim != 2 or values.shape[1] != nv:
+        raise SpacearmError(f"torque schedule entries must have {nv} torques")
+    if starts[0] != 0.0 or np.any(np.diff(starts) <= 0):
+        raise SpacearmError("torque schedule start times must begin at 0 and increase")
+    return lambda t, q, v: values[max(0, int(np.searchsorted(starts, t, side="right")) - 1)]
+
+
+def simulate(
+    model: pin.Model,
+    torque: TorqueInput,
+    *,
+    q0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
+    duration: float = 5.0,
+    dt: float = 0.1,
+    rtol: float = SIM_RTOL,
+    atol: float = SIM_ATOL,
+    stop_at_limits: bool = False,
+    hand_model=None,
+) -> SimulationResult:
+    """Integrate the arm's motion under torque inputs.
+
+    Args:
+        model: Pinocchio model (revolute/prismatic joints, angle coordinates).
+        torque: torque input (see :func:`torque_function`) [N m].
+        q0: initial angles [rad], shape (nv,); default zero.
+        v0: initial velocities [rad/s], shape (nv,); default zero.
+        duration: simulated time [s] (> 0).
+        dt: output step [s] (> 0): rows at 0, dt, ..., duration.
+        rtol: relative tolerance of ``solve_ivp`` (RK45).
+        atol: absolute tolerance of ``solve_ivp``.
+        stop_at_limits: stop at the first joint-range event.
+        hand_model: a :class:`~spacearm_pin.verify.models.DynamicsModel` to use instead of ABA.
+
+    Returns:
+        The sampled motion with events and energies.
+    """
+    from scipy.integrate import solve_ivp
+
+    if not duration > 0 or not dt > 0:
+        raise SpacearmError(f"duration {duration} s and dt {dt} s must be > 0")
+    nv = model.nv
+    if model.nq != nv:
+        raise SpacearmError("simulate handles joints with one coordinate each (no continuous joints)")
+    data = model.createData()
+    q0 = np.zeros(nv) if q0 is None else np.asarray(q0, dtype=float)
+    v0 = np.zeros(nv) if v0 is None else np.asarray(v0, dtype=float)
+    tau_of = torque_function(torque, nv)
+    lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+
+    if hand_model is None:
+
+        def accel(q, v, tau):
+            return pin.aba(model, data, q, v, tau)
+
+        name = "aba"
+    else:
+        name = hand_model.name
+
+        def accel(q, v, tau):
+            mm = hand_model.mass_matrix(q[None])[0]
+            _, vel, grav, _, _ = hand_model.terms(q[None], v[None], np.zeros((1, nv)))
+            return np.linalg.solve(mm, tau - vel[0] - grav[0])
+
+    def rhs(t, y):
+        q, v = y[:nv], y[nv : 2 * nv]
+        tau = tau_of(t, q, v)
+        return np.concatenate([v, accel(q, v, tau), [float(tau @ v)]])
+
+    events = []
+    for k in range(nv):
+        for bound, limit in (("lower", lower[k]), ("upper", upper[k])):
+            if not np.isfinite(limit):
+                continue
+
+            def ev(t, y, k=k, limit=limit):
+                return y[k] - limit
+
+            ev.terminal = stop_at_limits
+            ev.direction = -1 if bound == "lower" else 1
+            ev.meta = (k, bound, float(limit))
+            events.append(ev)
+    steps = int(np.floor(duration / dt + 1e-9))
+    t_eval = np.arange(steps + 1) * dt
+    if t_eval[-1] < duration - 1e-12:
+        t_eval = np.append(t_eval, duration)
+    sol = solve_ivp(
+        rhs, (0.0, float(t_eval[-1])), np.concatenate([q0, v0, [0.0]]), t_eval=t_eval,
+        rtol=rtol, atol=atol, events=events or None,
+    )  # fmt: skip
+    if sol.status == -1:
+        raise SpacearmError(f"integration failed: {sol.message}")
+    found = []
+    for ev, times in zip(events, sol.t_events or [], strict=False):
+        k, bound, limit = ev.meta
+        found += [RangeEvent(float(t), k + 1, bound, limit) for t in times]
+    found.sort(key=lambda e: e.t)
+    y = sol.y.T
+    q, v, work = y[:, :nv], y[:, nv : 2 * nv], y[:, -1]
+    tau = np.array([tau_of(t, q[i], v[i]) for i, t in enumerate(sol.t)])
+    kinetic = np.array([pin.computeKineticEnergy(model, data, q[i], v[i]) for i in range(len(q))])
+    potential = np.array([pin.computePotentialEnergy(model, data, q[i]) for i in range(len(q))])
+    return SimulationResult(
+        t=sol.t, q=q, v=v, tau=tau, events=found, stopped=sol.status == 1, work=work,
+        kinetic=kinetic, potential=potential, model_name=name,
+    )  # fmt: skip

@@ -1,0 +1,220 @@
+"""Joint-space trajectories with analytic derivatives (paper sec. 2.2 and waypoint lists).
+
+* Point to point: cubic (zero boundary velocity), quintic (zero boundary velocity and
+  acceleration) and trapezoidal (velocity- and acceleration-limited, all joints synchronised).
+* Through waypoints: piecewise quintic Hermite, at rest at both ends, passing exactly through
+  every waypoint, with continuous velocity and acceleration. Knot velocities are the
+  weighted harmonic means of the neighbouring secant slopes (zero where the motion reverses,
+  so no joint overshoots a waypoint it turns at); knot accelerations are the differences of
+  those secant slopes where the motion is monotone, zero elsewhere.
+
+All times [s], angles [rad], velocities [rad/s], accelerations [rad/s^2].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exceptions import SpacearmError
+
+#: Two sample times closer than this [s] are the same time.
+TIME_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class JointTrajectory:
+    """A sampled joint trajectory.
+
+    Attributes:
+        t: times [s], shape (N,), increasing.
+        q: joint angles [rad], shape (N, nv).
+        qd: joint velocities [rad/s], shape (N, nv).
+        qdd: joint accelerations [rad/s^2], shape (N, nv).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """Duration [s]."""
+        return float(self.t[-1] - self.t[0])
+
+
+def _normalised(kind: str, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Blend ``b(s)`` from 0 to 1 on s in [0, 1] and its first two derivatives in s."""
+    s = np.clip(s, 0.0, 1.0)
+    if kind == "cubic":
+        return 3 * s**2 - 2 * s**3, 6 * s - 6 * s**2, 6 - 12 * s
+    if kind == "quintic":
+        return 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4, 60 * s - 180 * s**2 + 120 * s**3
+    raise SpacearmError(f"unknown profile {kind!r}; expected cubic or quintic")
+
+
+def sample_times(duration: float, rate: float, extra: np.ndarray | None = None, start: float = 0.0) -> np.ndarray:
+    """Sample times start, start + 1/rate, ..., start + duration (the end included), plus ``extra``.
+
+    Args:
+        duration: duration [s] (> 0).
+        rate: sampling rate [Hz] (> 0).
+        extra: times [s] that must be rows too (e.g. waypoint times), shape (K,).
+        start: first time [s].
+
+    Returns:
+        Sorted unique times [s].
+    """
+    count = int(np.floor(duration * rate + 1e-9))
+    t = start + np.arange(count + 1) / rate
+    parts = [t[t < start + duration - TIME_TOL], [start + duration]]
+    if extra is not None:
+        parts.append(np.asarray(extra, dtype=float))
+    t = np.unique(np.concatenate(parts))
+    keep = np.concatenate([[True], np.diff(t) > TIME_TOL])
+    return t[keep]
+
+
+def point_to_point(
+    q_start: np.ndarray, q_goal: np.ndarray, duration: float, t: np.ndarray, kind: str = "quintic"
+) -> JointTrajectory:
+    """Cubic or quintic interpolation from rest to rest.
+
+    Args:
+        q_start: initial angles [rad], shape (nv,).
+        q_goal: final angles [rad], shape (nv,).
+        duration: duration [s] (> 0).
+        t: sample times [s] in [0, duration], shape (N,).
+        kind: ``cubic`` (zero boundary velocity) or ``quintic`` (and zero boundary acceleration).
+
+    Returns:
+        The trajectory, analytic derivatives.
+    """
+    q0, q1 = np.asarray(q_start, float), np.asarray(q_goal, float)
+    b, db, ddb = _normalised(kind, np.asarray(t, float) / duration)
+    delta = q1 - q0
+    return JointTrajectory(
+        t=np.asarray(t, float),
+        q=q0 + b[:, None] * delta,
+        qd=(db / duration)[:, None] * delta,
+        qdd=(ddb / duration**2)[:, None] * delta,
+    )
+
+
+def trapezoidal(
+    q_start: np.ndarray, q_goal: np.ndarray, v_max: np.ndarray, a_max: np.ndarray, rate: float
+) -> JointTrajectory:
+    """Velocity- and acceleration-limited trapezoidal profile, every joint arriving together.
+
+    Each joint follows the same normalised profile (same blend time), so the motion is a
+    straight line in joint space; the duration is the shortest that keeps every joint within
+    its limits.
+
+    Args:
+        q_start: initial angles [rad], shape (nv,).
+        q_goal: final angles [rad], shape (nv,).
+        v_max: velocity limits [rad/s], shape (nv,) or scalar (> 0).
+        a_max: acceleration limits [rad/s^2], shape (nv,) or scalar (> 0).
+        rate: sampling rate [Hz].
+
+    Returns:
+        The trajectory (acceleration piecewise constant, so only velocity is continuous).
+    """
+    q0, q1 = np.asarray(q_start, float), np.asarray(q_goal, float)
+    delta = q1 - q0
+    dist = np.abs(delta)
+    v_max = np.broadcast_to(np.asarray(v_max, float), dist.shape)
+    a_max = np.broadcast_to(np.asarray(a_max, float), dist.shape)
+    if not np.any(dist > 0):
+        t = np.array([0.0])
+        zero = np.zeros((1, len(q0)))
+        return JointTrajectory(t, q0[None].copy(), zero, zero)
+    # The normalised profile s(t) in [0, 1] has peak rate V and acceleration A: joint i then
+    # moves at V d_i and A d_i. Largest feasible V, A:
+    vel = float(np.min(v_max[dist > 0] / dist[dist > 0]))
+    acc = float(np.min(a_max[dist > 0] / dist[dist > 0]))
+    if vel * vel / acc >= 1.0:  # triangular: never reaches vel
+        blend = np.sqrt(1.0 / acc)
+        vel = acc * blend
+        duration = 2 * blend
+    else:
+        blend = vel / acc
+        duration = 1.0 / vel + blend
+    t = sample_times(duration, rate)
+    s = np.where(
+        t < blend,
+        0.5 * acc * t**2,
+        np.where(t <= duration - blend, 0.5 * acc * blend**2 + vel * (t - blend), 1.0 - 0.5 * acc * (duration - t) ** 2),
+    )
+    ds = np.where(t < blend, acc * t, np.where(t <= duration - blend, vel, acc * (duration - t)))
+    dds = np.where(t < blend, acc, np.where(t <= duration - blend, 0.0, -acc))
+    return JointTrajectory(t, q0 + s[:, None] * delta, ds[:, None] * delta, dds[:, None] * delta)
+
+
+def knot_derivatives(t_knots: np.ndarray, q_knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Velocities and accelerations at waypoints for :func:`through_waypoints`.
+
+    Args:
+        t_knots: waypoint times [s], shape (K,), strictly increasing.
+        q_knots: waypoint angles [rad], shape (K, nv).
+
+    Returns:
+        ``(qd, qdd)`` at the knots, each (K, nv); zero at the first and last knot.
+    """
+    h = np.diff(t_knots)[:, None]
+    slope = np.diff(q_knots, axis=0) / h
+    qd = np.zeros_like(q_knots)
+    qdd = np.zeros_like(q_knots)
+    if len(t_knots) > 2:
+        s0, s1 = slope[:-1], slope[1:]
+        h0, h1 = h[:-1], h[1:]
+        same = s0 * s1 > 0
+        w0, w1 = 2 * h1 + h0, h1 + 2 * h0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            harmonic = (w0 + w1) / (w0 / s0 + w1 / s1)
+        qd[1:-1] = np.where(same, harmonic, 0.0)
+        qdd[1:-1] = np.where(same, 2 * (s1 - s0) / (h0 + h1), 0.0)
+    return qd, qdd
+
+
+def _hermite_quintic(
+    tau: np.ndarray, h: np.ndarray, p0, v0, a0, p1, v1, a1
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quintic Hermite segment at normalised times tau in [0, 1], derivatives in real time."""
+    v0h, v1h, a0h, a1h = v0 * h, v1 * h, a0 * h * h, a1 * h * h
+    c0, c1, c2 = p0, v0h, 0.5 * a0h
+    c3 = 10 * (p1 - p0) - 6 * v0h - 4 * v1h - 1.5 * a0h + 0.5 * a1h
+    c4 = -15 * (p1 - p0) + 8 * v0h + 7 * v1h + 1.5 * a0h - a1h
+    c5 = 6 * (p1 - p0) - 3 * v0h - 3 * v1h - 0.5 * a0h + 0.5 * a1h
+    s = tau[:, None]
+    pos = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
+    vel = (c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))) / h
+    acc = (2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))) / (h * h)
+    return pos, vel, acc
+
+
+def through_waypoints(t_knots: np.ndarray, q_knots: np.ndarray, t: np.ndarray) -> JointTrajectory:
+    """Piecewise quintic Hermite through waypoints, at rest at both ends.
+
+    Args:
+        t_knots: waypoint times [s], shape (K,), strictly increasing, K >= 2.
+        q_knots: waypoint angles [rad], shape (K, nv).
+        t: sample times [s] within ``[t_knots[0], t_knots[-1]]``, shape (N,).
+
+    Returns:
+        The trajectory, continuous in position, velocity and acceleration, equal to
+        ``q_knots[k]`` at ``t_knots[k]``.
+    """
+    t_knots = np.asarray(t_knots, float)
+    q_knots = np.asarray(q_knots, float)
+    t = np.asarray(t, float)
+    qd_k, qdd_k = knot_derivatives(t_knots, q_knots)
+    seg = np.clip(np.searchsorted(t_knots, t, side="right") - 1, 0, len(t_knots) - 2)
+    h = (t_knots[seg + 1] - t_knots[seg])[:, None]
+    tau = (t - t_knots[seg]) / h[:, 0]
+    pos, vel, acc = _hermite_quintic(
+        tau, h, q_knots[seg], qd_k[seg], qdd_k[seg], q_knots[seg + 1], qd_k[seg + 1], qdd_k[seg + 1]
+    )
+    return JointTrajectory(t=t, q=pos, qd=vel, qdd=acc)
