@@ -135,6 +135,156 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 0 if report.passed else 1
 
 
+def _arm(args: argparse.Namespace, gravity=None):
+    """The arm (or ``--urdf``) loaded without visuals."""
+    from .model import load_robot
+
+    return load_robot(getattr(args, "urdf", None), gravity=gravity, with_visuals=False)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """``spacearm simulate``: the arm's motion under constant joint torques."""
+    import numpy as np
+
+    from .simulate import simulate
+
+    for path in (args.out, args.plot):
+        if path:
+            _check_output_folder(path)
+    robot = _arm(args)
+    nv = robot.model.nv
+    torque = np.array(parse_vector(args.torque, length=nv, name="--torque"))
+    q0 = np.array(parse_vector(args.q0, length=nv, name="--q0")) if args.q0 else np.zeros(nv)
+    v0 = np.array(parse_vector(args.v0, length=nv, name="--v0")) if args.v0 else np.zeros(nv)
+    lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    for k in range(nv):
+        if not lower[k] - 1e-12 <= q0[k] <= upper[k] + 1e-12:
+            raise UsageError(
+                f"--q0: q{k + 1} = {q0[k]:g} rad is outside joint {k + 1}'s range [{lower[k]:.6g}, {upper[k]:.6g}]"
+            )
+    hand = None
+    if args.model != "aba":
+        from .dynamics import builtin_model
+
+        hand = builtin_model(args.model, robot)
+    result = simulate(
+        robot.model, torque, q0=q0, v0=v0, duration=args.duration, dt=args.dt, rtol=args.rtol, atol=args.atol,
+        stop_at_limits=args.stop_at_limits, hand_model=hand,
+    )  # fmt: skip
+    if args.out:
+        from .torques import write_table_csv
+
+        columns = ["t"] + [f"{p}{j + 1}" for p in ("q", "dq", "tau") for j in range(nv)] + ["kinetic", "work"]
+        table = np.column_stack([result.t, result.q, result.v, result.tau, result.kinetic, result.work])
+        write_table_csv(args.out, columns, table)
+    if args.plot:
+        from .plots import plot_joint_motion
+
+        plot_joint_motion(
+            result.t, result.q, result.v, args.plot, f"torque {torque.tolist()} N m ({result.model_name})"
+        )
+    summary = {
+        "model": result.model_name,
+        "torque_Nm": torque.tolist(),
+        "rows": len(result.t),
+        "t_end_s": float(result.t[-1]),
+        "q_final_rad": result.q[-1].tolist(),
+        "v_final_rad_s": result.v[-1].tolist(),
+        "events": [{"t_s": e.t, "joint": e.joint, "bound": e.bound, "limit_rad": e.limit} for e in result.events],
+        "stopped_at_limit": result.stopped,
+        "energy": {
+            "work_J": float(result.work[-1]),
+            "delta_kinetic_J": float(result.kinetic[-1] - result.kinetic[0]),
+            "delta_potential_J": float(result.potential[-1] - result.potential[0]),
+            "balance_error_J": result.energy_error,
+        },
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"simulated {summary['t_end_s']:g} s ({summary['rows']} rows, {result.model_name})")
+        print(f"final q [rad]    {np.round(result.q[-1], 6).tolist()}")
+        print(f"final qd [rad/s] {np.round(result.v[-1], 6).tolist()}")
+        for e in result.events:
+            print(f"t = {e.t:.4g} s: joint {e.joint} leaves its range at its {e.bound} limit {e.limit:.6g} rad")
+        energy = summary["energy"]
+        print(
+            f"energy: work {energy['work_J']:.6g} J, change of kinetic energy {energy['delta_kinetic_J']:.6g} J "
+            f"(balance error {energy['balance_error_J']:.3g} J)"
+        )
+    return 0
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """``spacearm plan``: the paper's Cartesian planners (and ours)."""
+    import numpy as np
+
+    from .planners import bisection_plan, linear_plan, linear_points_count, smooth_plan
+
+    start = np.array(parse_vector(args.start, length=3, name="--start"))
+    goal = np.array(parse_vector(args.goal, length=3, name="--goal"))
+    if args.method == "linear":
+        points = args.points
+        if points is None:
+            points = linear_points_count(start, goal, args.speed, args.step) if args.step else 100
+        plan = linear_plan(start, goal, points)
+    elif args.method == "bisection":
+        plan = bisection_plan(start, goal, args.tol)
+    else:
+        plan = smooth_plan(start, goal, args.speed)
+    data = {
+        "method": plan.method,
+        "start": start.tolist(),
+        "goal": goal.tolist(),
+        "count": plan.count,
+        "final_error": plan.final_error,
+        "points": plan.points.tolist(),
+    }
+    if plan.times is not None:
+        data["times_s"] = plan.times.tolist()
+    if args.json:
+        print(json.dumps(data, indent=2))
+    else:
+        print(f"{plan.method}: {plan.count} interpolation points, final error {plan.final_error:.6g} m")
+        for i, p in enumerate(plan.points, start=1):
+            print(f"  P{i}: ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g})")
+    return 0
+
+
+def cmd_torques(args: argparse.Namespace) -> int:
+    """``spacearm torques``: a torque profile through a waypoint list."""
+    from .torques import PROFILE_COLUMNS, format_summary, profile_from_waypoints, profile_table, read_waypoints
+    from .torques import write_table_csv
+
+    for path in (args.out, args.plot):
+        if path:
+            _check_output_folder(path)
+    waypoints = read_waypoints(args.waypoints)
+    robot = _arm(args)
+    profile = profile_from_waypoints(waypoints, robot, rate=args.rate, speed=args.speed, jobs=args.jobs)
+    if args.out:
+        write_table_csv(args.out, PROFILE_COLUMNS, profile_table(profile))
+    if args.plot:
+        from .plots import plot_joint_motion
+
+        traj = profile.trajectory
+        plot_joint_motion(traj.t, traj.q, traj.qd, args.plot, f"torque profile: {waypoints.path.name}", tau=profile.tau)
+    if args.json:
+        print(json.dumps(profile.summary, indent=2))
+    else:
+        print(format_summary(profile.summary))
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """``spacearm reproduce``: sections 2 and 3 of the paper and the verification, with verdicts."""
+    from .reproduce import format_verdicts, reproduce
+
+    report = reproduce(Path(args.out))
+    print(format_verdicts(report))
+    return 0
+
+
 def _check_output_folder(path: str) -> None:
     folder = Path(path).parent
     if str(folder) and not folder.is_dir():
@@ -173,6 +323,54 @@ def build_parser() -> argparse.ArgumentParser:
     verify.add_argument("--json", action="store_true", help="print one JSON object")
     verify.add_argument("--report", metavar="FILE.md", help="also write a Markdown report")
     verify.set_defaults(func=cmd_verify)
+
+    from .simulate import SIM_ATOL, SIM_RTOL
+
+    sim = sub.add_parser("simulate", help="integrate the arm's motion under constant joint torques (ABA)")
+    sim.add_argument("--torque", required=True, metavar="T1,T2,T3", help="joint torques [N m]")
+    sim.add_argument("--q0", metavar="Q1,Q2,Q3", help="initial angles [rad] (default 0)")
+    sim.add_argument("--v0", metavar="V1,V2,V3", help="initial velocities [rad/s] (default 0)")
+    sim.add_argument("--duration", type=_positive_float, default=5.0, help="[s] (default 5)")
+    sim.add_argument("--dt", type=_positive_float, default=0.1, help="output step [s] (default 0.1)")
+    sim.add_argument("--rtol", type=_positive_float, default=SIM_RTOL, help=f"solve_ivp rtol (default {SIM_RTOL:g})")
+    sim.add_argument("--atol", type=_positive_float, default=SIM_ATOL, help=f"solve_ivp atol (default {SIM_ATOL:g})")
+    sim.add_argument("--stop-at-limits", action="store_true", help="stop when a joint leaves its range")
+    sim.add_argument("--model", choices=["aba", "closed-form", "paper"], default="aba", help="dynamics (default aba)")
+    sim.add_argument("--urdf", metavar="PATH", help="URDF (default: the paper's arm)")
+    sim.add_argument("--out", metavar="sim.csv", help="write t,q1..,dq1..,tau1..,kinetic,work")
+    sim.add_argument("--plot", metavar="sim.png", help="plot angles and velocities")
+    sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.set_defaults(func=cmd_simulate)
+
+    plan = sub.add_parser("plan", help="Cartesian point-to-point planners of the paper (sec. 3)")
+    plan.add_argument("--method", choices=["linear", "bisection", "smooth"], required=True)
+    plan.add_argument("--start", required=True, metavar="X,Y,Z", help="[m]")
+    plan.add_argument("--goal", required=True, metavar="X,Y,Z", help="[m]")
+    plan.add_argument("--points", type=_positive_int, help="linear: interpolation points n (default 100)")
+    plan.add_argument("--step", type=_positive_float, help="linear: time step T_s [s]; n = L / (v T_s), eq. (10)")
+    plan.add_argument("--speed", type=_positive_float, default=0.3, help="[m/s] for --step and smooth (default 0.3)")
+    plan.add_argument(
+        "--tol", type=_positive_float, default=0.1, help="bisection: capture precision xi [m] (default 0.1)"
+    )
+    plan.add_argument("--json", action="store_true", help="print one JSON object")
+    plan.set_defaults(func=cmd_plan)
+
+    torques = sub.add_parser("torques", help="torque profile through a waypoint list (CSV)")
+    torques.add_argument(
+        "waypoints", metavar="WAYPOINTS.csv", help="columns x,y,z [m] or q1,q2,q3 [rad], optional t [s]"
+    )
+    torques.add_argument("--out", metavar="profile.csv", help="write the profile")
+    torques.add_argument("--rate", type=_positive_float, default=100.0, help="output rate [Hz] (default 100)")
+    torques.add_argument("--plot", metavar="profile.png", help="plot angles, velocities and torques")
+    torques.add_argument("--speed", type=_positive_float, default=0.3, help="tip speed [m/s] without t (default 0.3)")
+    torques.add_argument("--jobs", type=_positive_int, default=1, help="threads for Pinocchio (default 1)")
+    torques.add_argument("--urdf", metavar="PATH", help="URDF (default: the paper's arm)")
+    torques.add_argument("--json", action="store_true", help="print the summary as JSON")
+    torques.set_defaults(func=cmd_torques)
+
+    rep = sub.add_parser("reproduce", help="reproduce the paper end to end, with a verdict per claim")
+    rep.add_argument("--out", default="reproduction", metavar="DIR", help="output folder (default reproduction/)")
+    rep.set_defaults(func=cmd_reproduce)
     return parser
 
 

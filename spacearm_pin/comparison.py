@@ -108,7 +108,9 @@ def compare_planners(robot: Robot, q_start: np.ndarray, goal: np.ndarray) -> lis
             row = motion_metrics(robot, kin, q_start, plan, timing)
             row["label"] = f"{plan.method}, {'1 s/point' if timing == 'paper' else '0.3 m/s'}"
             rows.append(row)
-    row = motion_metrics(robot, kin, q_start, smooth_plan(start, goal, SMOOTH_SPEED_MARGIN * TIP_SPEED_LIMIT, rate=SMOOTH_RATE), "plan")
+    row = motion_metrics(
+        robot, kin, q_start, smooth_plan(start, goal, SMOOTH_SPEED_MARGIN * TIP_SPEED_LIMIT, rate=SMOOTH_RATE), "plan"
+    )
     row["label"] = "smooth (ours)"
     rows.append(row)
     return rows

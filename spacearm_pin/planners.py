@@ -110,7 +110,9 @@ def bisection_plan(start: np.ndarray, goal: np.ndarray, tol: float) -> Plan:
     return Plan("bisection", p0, pf, np.array(pts))
 
 
-def smooth_plan(start: np.ndarray, goal: np.ndarray, speed: float, ramp: float = SMOOTH_RAMP, rate: float = 10.0) -> Plan:
+def smooth_plan(
+    start: np.ndarray, goal: np.ndarray, speed: float, ramp: float = SMOOTH_RAMP, rate: float = 10.0
+) -> Plan:
     """Straight line: smooth speed ramps (quintic blends, zero acceleration at their ends) and a
     cruise at the tip speed limit.
 

@@ -73,6 +73,7 @@ def plot_plans(plans: list[Any], path: str | Path, title: str) -> Path:
     ax2.grid(alpha=0.3, which="both")
     ax2.legend(fontsize=8)
     fig.suptitle(title)
+    fig.subplots_adjust(wspace=0.4)
     return _save(fig, path)
 
 

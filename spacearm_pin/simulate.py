@@ -20,7 +20,9 @@ from .exceptions import SpacearmError
 #: Default relative and absolute tolerances of ``solve_ivp``.
 SIM_RTOL, SIM_ATOL = 1e-9, 1e-11
 
-TorqueInput = np.ndarray | Sequence[tuple[float, Sequence[float]]] | Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+TorqueInput = (
+    np.ndarray | Sequence[tuple[float, Sequence[float]]] | Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+)
 
 
 @dataclass(frozen=True)

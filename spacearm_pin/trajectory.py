@@ -146,7 +146,9 @@ def trapezoidal(
     s = np.where(
         t < blend,
         0.5 * acc * t**2,
-        np.where(t <= duration - blend, 0.5 * acc * blend**2 + vel * (t - blend), 1.0 - 0.5 * acc * (duration - t) ** 2),
+        np.where(
+            t <= duration - blend, 0.5 * acc * blend**2 + vel * (t - blend), 1.0 - 0.5 * acc * (duration - t) ** 2
+        ),
     )
     ds = np.where(t < blend, acc * t, np.where(t <= duration - blend, vel, acc * (duration - t)))
     dds = np.where(t < blend, acc, np.where(t <= duration - blend, 0.0, -acc))

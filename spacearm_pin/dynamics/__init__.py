@@ -10,7 +10,7 @@ from ..model import Robot
 from .arm import ArmParams, NotTheArmError
 from .closed_form import ClosedFormArm
 from .lagrange_euler import LagrangeEuler, UnsupportedUrdfError
-from .paper import paper_inverse_dynamics
+from .paper import paper_inverse_dynamics, paper_kinetic_energy
 
 #: Names of the built-in models.
 BUILTIN_MODELS = ("paper", "closed-form", "lagrange-euler")
@@ -53,4 +53,5 @@ __all__ = [
     "UnsupportedUrdfError",
     "builtin_model",
     "paper_inverse_dynamics",
+    "paper_kinetic_energy",
 ]

@@ -68,3 +68,36 @@ def paper_inverse_dynamics(params: ArmParams, q: np.ndarray, v: np.ndarray, a: n
         + m3 * l2 * l3c * s3 * d2**2
     )
     return np.stack([tau1, tau2, tau3], axis=-1)
+
+
+def paper_kinetic_energy(params: ArmParams, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Kinetic energy of eq. (5) as printed (with its ``l2c`` in the link-3 radius) [J].
+
+    Args:
+        params: the arm's parameters.
+        q: joint angles [rad], shape (3,) or (N, 3).
+        v: joint velocities [rad/s], same shape.
+
+    Returns:
+        T [J], shape () or (N,).
+    """
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    m1, m2, m3 = params.m
+    l1, l2, _ = params.l
+    l1c, l2c, l3c = params.lc
+    i1, i2, i3 = params.scalar_inertia
+    t2, t3 = q[..., 1], q[..., 2]
+    d1, d2, d3 = v[..., 0], v[..., 1], v[..., 2]
+    c2, c3, c23 = np.cos(t2), np.cos(t3), np.cos(t2 + t3)
+    d23 = d2 + d3
+    return (
+        0.5 * i1 * d1**2
+        + 0.5 * i2 * (d1**2 + d2**2)
+        + 0.5 * i3 * (d1**2 + d23**2)
+        + 0.5 * m1 * d1**2 * l1c**2
+        + 0.5 * m2 * d2**2 * l2c**2
+        + 0.5 * m3 * d23**2 * l3c**2
+        + 0.5 * m3 * d2**2 * l2**2
+        + 0.5 * m2 * (l1 + l2c * c2) ** 2 * d1**2
+        + 0.5 * m3 * ((l1 + l2c * c2 + l3c * c23) ** 2 * d1**2 + 2 * d2 * d23 * l2 * l3c * c3)  # as printed: l2c
+    )

@@ -1,0 +1,435 @@
+"""``spacearm reproduce``: the paper end to end, with a verdict per claim.
+
+Runs the model checks, the dynamics verification of eqs. (5)-(8), the simulations of sec. 2.1
+(at the paper's zero initial pose and at a non-zero one), the inverse problem of sec. 2.2,
+the planners of sec. 3 and the comparison on the real arm; writes ``DIR/report.md`` with PNG
+figures and ``DIR/report.json`` with every figure and a verdict per claim:
+``confirmed``, ``refuted`` or ``confirmed with caveats``.
+
+The paper prints no torque magnitudes for sec. 2.1; the ones used here (10, 2 and 0.5 N m)
+keep the motions of 5 s within the joint ranges or close to them, and are stated in the report.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .atomic import OutputError
+from .batch import BatchRnea
+from .dynamics import ArmParams, builtin_model, paper_inverse_dynamics, paper_kinetic_energy
+from .inertia import check_inertias
+from .kinematics import ArmKinematics
+from .model import load_robot
+from .simulate import simulate
+from .torques import CAPTURE_TOLERANCE
+from .trajectory import point_to_point, sample_times
+from .urdf_params import read_urdf_params
+from .verify.harness import verify_dynamics
+
+CONFIRMED, REFUTED, CAVEATS = "confirmed", "refuted", "confirmed with caveats"
+#: Torques [N m] of the one-joint simulations of sec. 2.1 (not printed in the paper).
+SIM_TORQUES = (10.0, 2.0, 0.5)
+#: The non-zero initial pose [rad] at which the coupling claims are checked again.
+NONZERO_POSE = np.array([0.0, 0.5, -0.6])
+#: Initial joint-1 rate [rad/s] at which "qd1 stays constant" under torque 2 is checked again.
+SPIN_RATE = 0.05
+#: A joint "does not move" when it moves less than this [rad] in 5 s.
+STILL_TOL = 1e-9
+#: "Grows uniformly": largest deviation of qd1 from a straight line, relative to its range.
+UNIFORM_TOL = 1e-6
+#: Sec. 2.2 target [m] (the paper prints none), start at rest at the zero pose, duration [s].
+INVERSE_TARGET, INVERSE_DURATION = np.array([2.0, 0.8, 0.9]), 10.0
+#: Samples of the dynamics verification.
+VERIFY_SAMPLES = 2000
+#: Start configuration [rad] and goal [m] of the planner comparison on the real arm.
+COMPARE_START, COMPARE_GOAL = np.array([0.0, 0.3, -0.4]), np.array([2.0, 0.9, 0.8])
+
+
+@dataclass
+class Claim:
+    """One claim of the paper and what the toolkit found."""
+
+    id: str
+    section: str
+    claim: str
+    verdict: str
+    evidence: str
+    figures: list[str] = field(default_factory=list)
+    numbers: dict[str, Any] = field(default_factory=dict)
+
+
+def _round(x: Any) -> Any:
+    if isinstance(x, float):
+        return float(f"{x:.6g}")
+    if isinstance(x, dict):
+        return {k: _round(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_round(v) for v in x]
+    return x
+
+
+def _model_claims(claims: list[Claim]) -> None:
+    params = read_urdf_params()
+    claims.append(
+        Claim(
+            "table1-totals", "table 1/2", "total length 3000 mm and total mass 237.5 kg (table 1) agree with table 2",
+            CONFIRMED if abs(params.total_mass - 237.5) < 1e-9 and abs(params.total_length - 3.0) < 1e-12 else REFUTED,
+            f"sum of table 2: {params.total_mass:g} kg, {params.total_length * 1000:g} mm",
+            numbers={"total_mass_kg": params.total_mass, "total_length_m": params.total_length},
+        )
+    )  # fmt: skip
+    issues = check_inertias(params, warn=False)
+    claims.append(
+        Claim(
+            "table2-inertia", "table 2", "the inertia tensors of table 2 belong to rigid links",
+            REFUTED if issues else CONFIRMED,
+            "; ".join(str(i) for i in issues) + ". Link 1 turns only about z, so its impossible Iyy never "
+            "enters a motion. Links 2-3 pass, but a uniform 1.35 m, 112.5 kg rod would have Iyy = Izz = 17.09 kg m^2, "
+            "25x the printed 0.6869.",
+            numbers={"violations": [str(i) for i in issues]},
+        )
+    )  # fmt: skip
+
+
+def _dynamics_claims(claims: list[Claim], robot) -> dict[str, Any]:
+    report = verify_dynamics(builtin_model("paper", robot), samples=VERIFY_SAMPLES, seed=0)
+    j1, j2, j3 = report.joints
+    out: dict[str, Any] = {}
+    for jr, eq in ((j1, "6"), (j2, "7"), (j3, "8")):
+        worst = jr.parts[jr.worst_part]
+        out[f"eq{eq}"] = {
+            "inertial_max_abs_Nm": jr.parts["inertial"].max_abs,
+            "velocity_max_abs_Nm": jr.parts["velocity"].max_abs,
+            "max_rel": worst.max_rel,
+            "nonquadratic_max_abs_Nm": jr.nonquadratic_max_abs,
+            "diagnosis": [str(t) for t in jr.diagnosis],
+        }
+    small = [jr for jr in (j1, j3) if jr.parts[jr.worst_part].max_rel < 1e-4]
+    for jr, eq in ((j1, "6"), (j3, "8")):
+        claims.append(
+            Claim(
+                f"eq{eq}", "1.4", f"eq. ({eq}) gives tau{jr.joint}",
+                CAVEATS if jr in small else REFUTED,
+                f"right up to reading table 2's tensor as one scalar I_i: largest error "
+                f"{jr.parts[jr.worst_part].max_abs:.3g} N m ({jr.parts[jr.worst_part].max_rel:.2g} of the torque scale "
+                f"{jr.scale:.4g} N m); hint {', '.join(str(t) for t in jr.diagnosis[:2])}",
+                numbers=out[f"eq{eq}"],
+            )
+        )  # fmt: skip
+    claims.append(
+        Claim(
+            "eq7", "1.4", "eq. (7) gives tau2", REFUTED if not j2.ok else CONFIRMED,
+            f"inertial part exact, velocity part off by up to {j2.parts['velocity'].max_abs:.4g} N m "
+            f"({j2.parts['velocity'].max_rel:.2g} of the scale): qd1^2 term {j2.pairs[(1, 1)]:.4g} N m, qd2*qd3 "
+            f"{j2.pairs[(2, 3)]:.4g} N m, qd3^2 {j2.pairs[(3, 3)]:.4g} N m, and a term of fourth order in the "
+            f"velocities (up to {j2.nonquadratic_max_abs:.4g} N m); hint {' '.join(str(t) for t in j2.diagnosis[:3])}",
+            numbers=out["eq7"],
+        )
+    )  # fmt: skip
+    params = ArmParams.from_model(robot.model)
+    gen = np.random.default_rng(0)
+    q = gen.uniform(-np.pi / 2, np.pi / 2, size=(500, 3))
+    v = gen.uniform(-2, 2, size=(500, 3))
+    data = robot.model.createData()
+    reference = np.array([pin.computeKineticEnergy(robot.model, data, q[i], v[i]) for i in range(len(q))])
+    rel = float(np.max(np.abs(paper_kinetic_energy(params, q, v) - reference) / np.maximum(reference, 1e-12)))
+    claims.append(
+        Claim(
+            "eq5", "1.4", "eq. (5) is the arm's kinetic energy", REFUTED if rel > 1e-3 else CAVEATS,
+            f"as printed (l2c in the link-3 radius, where eqs. (6) and (8) have l2) it differs from Pinocchio's "
+            f"kinetic energy by up to {100 * rel:.3g} % on 500 seeded states",
+            numbers={"max_rel_error": rel},
+        )
+    )  # fmt: skip
+    structural = {c.name: c.passed for c in report.structural}
+    out["structural"] = structural
+    out["verify_seconds"] = report.seconds
+    return out
+
+
+def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+    from .plots import plot_joint_motion
+
+    model = robot.model
+    paper_model = builtin_model("paper", robot)
+    runs: dict[str, Any] = {}
+    for k, torque in enumerate(SIM_TORQUES):
+        tau = np.zeros(3)
+        tau[k] = torque
+        for pose_name, q0 in (("zero", np.zeros(3)), ("nonzero", NONZERO_POSE)):
+            res = simulate(model, tau, q0=q0, duration=5.0, dt=0.1)
+            paper_res = simulate(model, tau, q0=q0, duration=5.0, dt=0.1, hand_model=paper_model)
+            key = f"tau{k + 1}_{pose_name}"
+            fig = f"fig{k + 2}_{pose_name}_pose.png"
+            plot_joint_motion(
+                res.t, res.q, res.v, folder / fig, f"sec. 2.1.{k + 1}: tau{k + 1} = {torque:g} N m, q0 = {q0.tolist()}"
+            )
+            dq = res.q[-1] - res.q[0]
+            line = np.polyfit(res.t, res.v[:, 0], 1)
+            dev = float(np.max(np.abs(np.polyval(line, res.t) - res.v[:, 0])) / max(np.ptp(res.v[:, 0]), 1e-300))
+            runs[key] = {
+                "torque_Nm": tau.tolist(), "q0_rad": q0.tolist(), "delta_q_rad": dq.tolist(),
+                "qd1_linearity_deviation": dev, "events": [[e.t, e.joint, e.bound] for e in res.events],
+                "energy_balance_error_J": res.energy_error, "figure": fig,
+                "paper_model_delta_q_rad": (paper_res.q[-1] - paper_res.q[0]).tolist(),
+                "paper_model_max_angle_difference_rad": float(np.max(np.abs(paper_res.q - res.q))),
+            }  # fmt: skip
+    z, nz = runs["tau1_zero"], runs["tau1_nonzero"]
+    claims.append(
+        Claim(
+            "2.1.1", "2.1.1", "torque on joint 1 only: qd1 grows uniformly and theta2, theta3 do not move (no dynamic "
+            "coupling, the planes being orthogonal)", CAVEATS,
+            f"from the zero pose yes: qd1 is linear in t (deviation {z['qd1_linearity_deviation']:.1g}), theta2, theta3 "
+            f"stay at 0 (an equilibrium of the centrifugal terms). From q0 = {NONZERO_POSE.tolist()} the coupling is "
+            f"there: theta2, theta3 move by {nz['delta_q_rad'][1]:.3g}, {nz['delta_q_rad'][2]:.3g} rad in 5 s and qd1 is "
+            f"no longer linear (deviation {nz['qd1_linearity_deviation']:.2g}); the planes' orthogonality removes the "
+            "inertial coupling (M12 = M13 = 0), not the centrifugal one",
+            figures=[z["figure"], nz["figure"]], numbers={"zero": z, "nonzero": nz},
+        )
+    )  # fmt: skip
+    z, nz = runs["tau2_zero"], runs["tau2_nonzero"]
+    still1 = abs(z["delta_q_rad"][0]) < STILL_TOL and abs(nz["delta_q_rad"][0]) < STILL_TOL
+    ratio = abs(z["delta_q_rad"][2]) / abs(z["delta_q_rad"][1])
+    spinning = simulate(model, np.array([0.0, SIM_TORQUES[1], 0.0]), v0=np.array([SPIN_RATE, 0.0, 0.0]))
+    spin_change = float(np.max(np.abs(spinning.v[:, 0] - SPIN_RATE)) / SPIN_RATE)
+    claims.append(
+        Claim(
+            "2.1.2", "2.1.2", "torque on joint 2 only: qd1 stays constant, theta2 and theta3 both move and affect "
+            "each other, and torque 2 strongly drives link 3",
+            CAVEATS if still1 and ratio > 1 else REFUTED,
+            f"from rest theta1 stays at 0 (M12 = M13 = 0); theta2 moves {z['delta_q_rad'][1]:.3g} rad and theta3 "
+            f"{z['delta_q_rad'][2]:.3g} rad, {ratio:.2f} times as much and the other way (a reaction through M23). "
+            f"Caveat: qd1 stays constant only at qd1 = 0. Started at qd1 = {SPIN_RATE:g} rad/s, qd1 changes by "
+            f"{100 * spin_change:.3g} % in 5 s as M11 changes: the angular momentum about the vertical axis is "
+            "conserved, not qd1",
+            figures=[z["figure"], nz["figure"]],
+            numbers={"zero": z, "nonzero": nz, "ratio_theta3_theta2": ratio, "qd1_relative_change_spinning": spin_change},
+        )
+    )  # fmt: skip
+    z, nz = runs["tau3_zero"], runs["tau3_nonzero"]
+    order = abs(z["delta_q_rad"][2]) > abs(z["delta_q_rad"][1]) > STILL_TOL
+    claims.append(
+        Claim(
+            "2.1.3", "2.1.3", "torque on joint 3 only: theta1 unchanged, link 3 moves most, link 2 somewhat",
+            CONFIRMED if order and abs(z["delta_q_rad"][0]) < STILL_TOL else REFUTED,
+            f"theta1 stays at 0; theta3 moves {z['delta_q_rad'][2]:.3g} rad, theta2 {z['delta_q_rad'][1]:.3g} rad",
+            figures=[z["figure"], nz["figure"]], numbers={"zero": z, "nonzero": nz},
+        )
+    )  # fmt: skip
+    worst = max(runs.values(), key=lambda r: r["paper_model_max_angle_difference_rad"])
+    claims.append(
+        Claim(
+            "2.1-validates-model", "2", "the simulations of sec. 2.1 verify the accuracy of the dynamic model",
+            REFUTED,
+            "the qualitative behaviour the paper reads from its figures is the same with eqs. (6)-(8) and with the "
+            "correct dynamics, so it cannot tell them apart; yet simulated with eqs. (6)-(8) the angles differ from "
+            f"Pinocchio's by up to {worst['paper_model_max_angle_difference_rad']:.3g} rad in 5 s",
+            numbers={k: r["paper_model_max_angle_difference_rad"] for k, r in runs.items()},
+        )
+    )  # fmt: skip
+    return runs
+
+
+def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+    from .plots import plot_joint_motion
+
+    model = robot.model
+    kin = ArmKinematics.from_model(model)
+    q_goal = kin.inverse(INVERSE_TARGET, np.zeros(3))
+    out: dict[str, Any] = {"target_m": INVERSE_TARGET.tolist(), "q_goal_rad": q_goal.tolist()}
+    params = ArmParams.from_model(model)
+    figures = []
+    for kind in ("cubic", "quintic"):
+        t = sample_times(INVERSE_DURATION, 100.0)
+        traj = point_to_point(np.zeros(3), q_goal, INVERSE_DURATION, t, kind)
+        tau = BatchRnea(model)(traj.q, traj.qd, traj.qdd)
+        tau_paper = paper_inverse_dynamics(params, traj.q, traj.qd, traj.qdd)
+        fig = f"fig5_{kind}.png"
+        plot_joint_motion(
+            t, traj.q, traj.qd, folder / fig, f"sec. 2.2 ({kind}): target {INVERSE_TARGET.tolist()} m", tau
+        )
+        figures.append(fig)
+        results = {}
+        for name, profile in (("pinocchio", tau), ("paper", tau_paper)):
+
+            def feed(tt, q, v, profile=profile, t=t):
+                return np.array([np.interp(tt, t, profile[:, j]) for j in range(3)])
+
+            sim = simulate(model, feed, duration=INVERSE_DURATION, dt=0.1, rtol=1e-10, atol=1e-12)
+            results[name] = float(np.linalg.norm(kin.tool_position(sim.q[-1]) - INVERSE_TARGET))
+        out[kind] = {
+            "peak_torque_Nm": np.max(np.abs(tau), axis=0).tolist(),
+            "final_error_m_rnea_torques": results["pinocchio"],
+            "final_error_m_paper_torques": results["paper"],
+            "max_torque_difference_paper_Nm": float(np.max(np.abs(tau_paper - tau))),
+            "figure": fig,
+        }
+    ok = out["quintic"]["final_error_m_rnea_torques"] <= CAPTURE_TOLERANCE
+    paper_ok = out["quintic"]["final_error_m_paper_torques"] <= CAPTURE_TOLERANCE
+    claims.append(
+        Claim(
+            "2.2", "2.2", "IK -> joint interpolation with zero boundary velocity -> torques from eqs. (6)-(8) drive "
+            "the arm smoothly to the target", CONFIRMED if ok and paper_ok else REFUTED,
+            f"the procedure is right but eqs. (6)-(8) are not: open loop, the RNEA torques of the quintic profile bring the "
+            f"tool within {out['quintic']['final_error_m_rnea_torques']:.2g} m of {INVERSE_TARGET.tolist()} m in "
+            f"{INVERSE_DURATION:g} s. With the torques of eqs. (6)-(8) the tool ends "
+            f"{out['quintic']['final_error_m_paper_torques']:.3g} m away "
+            f"({'inside' if paper_ok else 'outside'} the +-50 mm capture tolerance); they differ from the right ones "
+            f"by up to {out['quintic']['max_torque_difference_paper_Nm']:.3g} N m",
+            figures=figures, numbers=out,
+        )
+    )  # fmt: skip
+    return out
+
+
+def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+    from .comparison import compare_planners
+    from .planners import bisection_plan, linear_plan
+    from .plots import plot_comparison, plot_plans
+
+    start, goal = np.zeros(3), np.array([10.0, 10.0, 10.0])
+    lin, bis = linear_plan(start, goal, 100), bisection_plan(start, goal, 0.1)
+    plot_plans([lin, bis], folder / "fig6_7_planners.png", "sec. 3.3: (0,0,0) -> (10,10,10)")
+    claims.append(
+        Claim(
+            "3.3-linear", "3.3", "equal-spacing line, 100 points: precision 0.17",
+            CONFIRMED if abs(lin.final_error - 0.17) < 0.005 else REFUTED,
+            f"last point {lin.final_error:.4f} from the goal (= L/101 with L = {np.linalg.norm(goal):.4f}); reading "
+            "eq. (11) literally (x_i = x_0 + dx for every i) would put all 100 points at P_1",
+            figures=["fig6_7_planners.png"], numbers={"count": lin.count, "final_error": lin.final_error},
+        )
+    )  # fmt: skip
+    claims.append(
+        Claim(
+            "3.3-bisection", "3.3", "bisection with xi = 0.1 needs only 8 points and reaches 0.067",
+            CONFIRMED if bis.count == 8 and abs(bis.final_error - 0.067) < 0.001 else REFUTED,
+            f"{bis.count} points, last {bis.final_error:.5f} from the goal (the paper truncates to 0.067)",
+            figures=["fig6_7_planners.png"], numbers={"count": bis.count, "final_error": bis.final_error},
+        )
+    )  # fmt: skip
+    rows = compare_planners(robot, COMPARE_START, COMPARE_GOAL)
+    table = [{k: v for k, v in r.items() if k != "_arrays"} for r in rows]
+    plot_comparison(table, folder / "planner_comparison.png", "planners driving the real arm")
+    by = {r["label"]: r for r in table}
+    ours = by["smooth (ours)"]
+    bis_paper, bis_speed, lin_speed = by["bisection, 1 s/point"], by["bisection, 0.3 m/s"], by["linear, 0.3 m/s"]
+    claims.append(
+        Claim(
+            "3.3-bisection-better", "3.3", "bisection is more efficient and more precise than the equal-spacing line",
+            CAVEATS,
+            "as point sequences, yes (fewer points, nearer the goal). On the real arm: at 1 s per point its first "
+            f"step drives the tip at {bis_paper['peak_tip_speed_m_s']:.3g} m/s, over table 1's 0.3 m/s; timed to "
+            f"respect 0.3 m/s it captures at {bis_speed['capture_time_s']:.3g} s against the line's "
+            f"{lin_speed['capture_time_s']:.3g} s, with peak torques of {bis_speed['peak_torque_Nm']:.4g} and "
+            f"{lin_speed['peak_torque_Nm']:.4g} N m (both start and stop abruptly). The paper's own example, "
+            "(0,0,0) -> (10,10,10), is 14.4 m beyond the 3 m arm's reach",
+            figures=["planner_comparison.png"], numbers={"comparison": table},
+        )
+    )  # fmt: skip
+    same_speed = [lin_speed, bis_speed]
+    compliant = [r for r in table if r["tip_speed_ok"] and r is not ours]
+    beats = all(ours[k] < r[k] for r in same_speed for k in ("peak_torque_Nm", "peak_power_W", "capture_time_s"))
+    beats = beats and all(ours["capture_time_s"] < r["capture_time_s"] for r in compliant)
+    claims.append(
+        Claim(
+            "ours-smooth", "toolkit", "a straight line with smooth speed ramps, cruising at 0.3 m/s, beats both "
+            "planners: sooner inside the capture tolerance than any of them within table 1's tip speed, and with "
+            "lower peak torque and power than both timed to that speed",
+            CONFIRMED if beats and ours["tip_speed_ok"] else REFUTED,
+            f"peak tip speed {ours['peak_tip_speed_m_s']:.4g} m/s, peak torque {ours['peak_torque_Nm']:.4g} N m "
+            f"(line {lin_speed['peak_torque_Nm']:.4g}, bisection {bis_speed['peak_torque_Nm']:.4g}), peak power "
+            f"{ours['peak_power_W']:.4g} W (line {lin_speed['peak_power_W']:.4g}, bisection "
+            f"{bis_speed['peak_power_W']:.4g}), capture at {ours['capture_time_s']:.3g} s (line "
+            f"{lin_speed['capture_time_s']:.3g} s, bisection {bis_speed['capture_time_s']:.3g} s; the line at 1 s per "
+            f"point {by['linear, 1 s/point']['capture_time_s']:.3g} s), final error {ours['final_error_m']:.2g} m",
+            figures=["planner_comparison.png"], numbers=ours,
+        )
+    )  # fmt: skip
+    return {"comparison": table}
+
+
+def reproduce(out_dir: str | Path = "reproduction") -> dict[str, Any]:
+    """Reproduce the paper into ``out_dir`` (``report.md``, ``report.json``, figures).
+
+    The folder is built in a temporary folder beside it and moved into place at the end, so
+    an interrupted run leaves no half-written report.
+
+    Returns:
+        The JSON report (``claims``, ``figures`` and every number).
+    """
+    start = time.perf_counter()
+    out = Path(out_dir)
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise OutputError(out, f"folder {parent} does not exist")
+    if out.exists() and not out.is_dir():
+        raise OutputError(out, "exists and is not a folder")
+    work = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
+    try:
+        robot = load_robot(with_visuals=False)
+        claims: list[Claim] = []
+        _model_claims(claims)
+        results = {
+            "dynamics": _dynamics_claims(claims, robot),
+            "simulations": _sim_claims(claims, robot, work),
+            "inverse_problem": _inverse_claim(claims, robot, work),
+            "planners": _planner_claims(claims, robot, work),
+        }
+        report = {
+            "paper": "Wang Yiquan et al., Numerical simulation of trajectory planning for space manipulator, "
+            "Spacecraft Environment Engineering 36(1):40-46, 2019",
+            "claims": [_round(c.__dict__) for c in claims],
+            "results": _round(results),
+            "seconds": time.perf_counter() - start,
+        }
+        (work / "report.json").write_text(json.dumps(report, indent=2))
+        (work / "report.md").write_text(_markdown(claims, report))
+        if out.exists():
+            shutil.rmtree(out)
+        work.rename(out)
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    report["out_dir"] = str(out)
+    return report
+
+
+def _markdown(claims: list[Claim], report: dict[str, Any]) -> str:
+    lines = [
+        "# Reproduction of Wang et al. (2019), *Numerical simulation of trajectory planning for space manipulator*",
+        "",
+        f"Generated by `spacearm reproduce` in {report['seconds']:.1f} s. Arm: `urdf/spacearm.urdf` (table 2, "
+        "l_ic = l_i/2 assumed), zero gravity. Every number is in `report.json`.",
+        "",
+        "| claim | section | verdict |",
+        "|---|---|---|",
+    ]
+    lines += [f"| {c.claim} | {c.section} | **{c.verdict}** |" for c in claims]
+    for c in claims:
+        lines += ["", f"## {c.section}: {c.claim}", "", f"**{c.verdict}.** {c.evidence.rstrip('.')}."]
+        lines += [f"\n![{fig}]({fig})" for fig in dict.fromkeys(c.figures)]
+    lines += [
+        "",
+        "Sec. 2.1 torques (not printed in the paper): "
+        + ", ".join(f"tau{k + 1} = {t:g} N m" for k, t in enumerate(SIM_TORQUES))
+        + f"; second initial pose q0 = {NONZERO_POSE.tolist()} rad.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def format_verdicts(report: dict[str, Any]) -> str:
+    """Short terminal summary: one line per claim."""
+    width = max(len(c["verdict"]) for c in report["claims"])
+    lines = [f"reproduction written to {report['out_dir']}/ (report.md, report.json, figures)"]
+    lines += [f"  {c['verdict']:<{width}}  {c['section']:<9} {c['claim']}" for c in report["claims"]]
+    return "\n".join(lines)
