@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .constants import DEFAULT_ATOL, DEFAULT_RTOL, SIM_ATOL, SIM_RTOL
 from .exceptions import SpacearmError
 
 
@@ -253,8 +254,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 def cmd_torques(args: argparse.Namespace) -> int:
     """``spacearm torques``: a torque profile through a waypoint list."""
-    from .torques import PROFILE_COLUMNS, format_summary, profile_from_waypoints, profile_table, read_waypoints
-    from .torques import write_table_csv
+    from .torques import (
+        PROFILE_COLUMNS,
+        format_summary,
+        profile_from_waypoints,
+        profile_table,
+        read_waypoints,
+        write_table_csv,
+    )
 
     for path in (args.out, args.plot):
         if path:
@@ -304,8 +311,6 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(func=cmd_info)
 
-    from .verify.harness import DEFAULT_ATOL, DEFAULT_RTOL
-
     verify = sub.add_parser(
         "verify",
         help="check a hand-derived inverse-dynamics model against Pinocchio, term by term",
@@ -323,8 +328,6 @@ def build_parser() -> argparse.ArgumentParser:
     verify.add_argument("--json", action="store_true", help="print one JSON object")
     verify.add_argument("--report", metavar="FILE.md", help="also write a Markdown report")
     verify.set_defaults(func=cmd_verify)
-
-    from .simulate import SIM_ATOL, SIM_RTOL
 
     sim = sub.add_parser("simulate", help="integrate the arm's motion under constant joint torques (ABA)")
     sim.add_argument("--torque", required=True, metavar="T1,T2,T3", help="joint torques [N m]")

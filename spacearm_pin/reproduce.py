@@ -188,9 +188,11 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
         Claim(
             "2.1.1", "2.1.1", "torque on joint 1 only: qd1 grows uniformly and theta2, theta3 do not move (no dynamic "
             "coupling, the planes being orthogonal)", CAVEATS,
-            f"from the zero pose yes: qd1 is linear in t (deviation {z['qd1_linearity_deviation']:.1g}), theta2, theta3 "
+            f"from the zero pose yes: qd1 is linear in t (deviation {z['qd1_linearity_deviation']:.1g}), "
+            "theta2, theta3 "
             f"stay at 0 (an equilibrium of the centrifugal terms). From q0 = {NONZERO_POSE.tolist()} the coupling is "
-            f"there: theta2, theta3 move by {nz['delta_q_rad'][1]:.3g}, {nz['delta_q_rad'][2]:.3g} rad in 5 s and qd1 is "
+            f"there: theta2, theta3 move by {nz['delta_q_rad'][1]:.3g}, {nz['delta_q_rad'][2]:.3g} rad in 5 s "
+            "and qd1 is "
             f"no longer linear (deviation {nz['qd1_linearity_deviation']:.2g}); the planes' orthogonality removes the "
             "inertial coupling (M12 = M13 = 0), not the centrifugal one",
             figures=[z["figure"], nz["figure"]], numbers={"zero": z, "nonzero": nz},
@@ -212,7 +214,12 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             f"{100 * spin_change:.3g} % in 5 s as M11 changes: the angular momentum about the vertical axis is "
             "conserved, not qd1",
             figures=[z["figure"], nz["figure"]],
-            numbers={"zero": z, "nonzero": nz, "ratio_theta3_theta2": ratio, "qd1_relative_change_spinning": spin_change},
+            numbers={
+                "zero": z,
+                "nonzero": nz,
+                "ratio_theta3_theta2": ratio,
+                "qd1_relative_change_spinning": spin_change,
+            },
         )
     )  # fmt: skip
     z, nz = runs["tau3_zero"], runs["tau3_nonzero"]
@@ -279,7 +286,8 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
         Claim(
             "2.2", "2.2", "IK -> joint interpolation with zero boundary velocity -> torques from eqs. (6)-(8) drive "
             "the arm smoothly to the target", CONFIRMED if ok and paper_ok else REFUTED,
-            f"the procedure is right but eqs. (6)-(8) are not: open loop, the RNEA torques of the quintic profile bring the "
+            "the procedure is right but eqs. (6)-(8) are not: open loop, the RNEA torques of the quintic profile "
+            "bring the "
             f"tool within {out['quintic']['final_error_m_rnea_torques']:.2g} m of {INVERSE_TARGET.tolist()} m in "
             f"{INVERSE_DURATION:g} s. With the torques of eqs. (6)-(8) the tool ends "
             f"{out['quintic']['final_error_m_paper_torques']:.3g} m away "

@@ -15,10 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from .constants import SIM_ATOL, SIM_RTOL
 from .exceptions import SpacearmError
-
-#: Default relative and absolute tolerances of ``solve_ivp``.
-SIM_RTOL, SIM_ATOL = 1e-9, 1e-11
 
 TorqueInput = (
     np.ndarray | Sequence[tuple[float, Sequence[float]]] | Callable[[float, np.ndarray, np.ndarray], np.ndarray]

@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from .constants import DEFAULT_ATOL, DEFAULT_RTOL
 from .model import load_robot
-from .verify.harness import DEFAULT_ATOL, DEFAULT_RTOL, VerificationReport, verify_dynamics
+from .verify.harness import VerificationReport, verify_dynamics
 from .verify.models import DynamicsModel
 
 

@@ -14,6 +14,7 @@ row at each waypoint's time), has continuous velocity and acceleration
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -201,7 +202,7 @@ def _segment_lengths(q_knots: np.ndarray, kin: ArmKinematics) -> np.ndarray:
     """Tool travel [m] of each straight-in-joint-space segment, sampled finely."""
     s = np.linspace(0.0, 1.0, 50)
     lengths = []
-    for a, b in zip(q_knots[:-1], q_knots[1:], strict=True):
+    for a, b in itertools.pairwise(q_knots):
         pts = kin.tool_position(a + s[:, None] * (b - a))
         lengths.append(float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))))
     return np.array(lengths)
@@ -215,7 +216,7 @@ def knot_times_for_speed(q_knots: np.ndarray, kin: ArmKinematics, speed: float, 
     """
     lengths = _segment_lengths(q_knots, kin)
     joint_steps = np.max(np.abs(np.diff(q_knots, axis=0)), axis=1)
-    for k, (length, step) in enumerate(zip(lengths, joint_steps, strict=True)):
+    for k, step in enumerate(joint_steps):
         if step == 0.0:
             raise WaypointError(path, "repeats the previous waypoint (the motion would need no time)", rows[k + 1])
     lengths = np.maximum(lengths, 1e-6 * max(1.0, float(np.max(lengths))))
@@ -337,6 +338,6 @@ def write_table_csv(path: str | Path, columns: list[str], table: np.ndarray) -> 
     def write(tmp: Path) -> None:
         with open(tmp, "w") as handle:
             handle.write(",".join(columns) + "\n")
-            np.savetxt(handle, table, fmt="%.10g", delimiter=",")
+            np.savetxt(handle, table, fmt="%.12g", delimiter=",")
 
     return write_atomic(path, write)

@@ -84,18 +84,87 @@ def bench_lagrange_euler(robot: str, samples: int, repeat: int) -> list[str]:
     ]
 
 
+BARE_RNEA_SCRIPT = """
+import sys, numpy as np, pinocchio as pin
+model = pin.buildModelFromUrdf(sys.argv[1]); data = model.createData()
+n = int(sys.argv[2]); gen = np.random.default_rng(0)
+q, v, a = (gen.uniform(-1, 1, size=(n, 3)) for _ in range(3))
+for i in range(n):
+    pin.rnea(model, data, q[i], v[i], a[i])
+"""
+
+BARE_SIM_SCRIPT = """
+import sys, numpy as np, pinocchio as pin
+from scipy.integrate import solve_ivp
+model = pin.buildModelFromUrdf(sys.argv[1]); data = model.createData()
+model.gravity = pin.Motion.Zero()
+tau = np.array([1.0, 0.5, 0.2])
+def rhs(t, y):
+    return np.concatenate([y[3:], pin.aba(model, data, y[:3], y[3:], tau)])
+sol = solve_ivp(rhs, (0.0, 5.0), np.zeros(6), t_eval=np.arange(51) * 0.1, rtol=1e-9, atol=1e-11)
+"""
+
+#: Issue targets for ``spacearm torques`` (against the bare RNEA loop) and ``simulate``.
+TORQUES_TARGET, SIMULATE_TARGET = 3.0, 1.2
+
+
+def script_seconds(script: str, *args: str) -> float:
+    """Wall time [s] of ``python -c SCRIPT ARGS``."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", script, *args], check=True)
+    return time.perf_counter() - start
+
+
+def bench_torques(repeat: int) -> list[str]:
+    import tempfile
+    from pathlib import Path
+
+    from spacearm_pin import default_urdf_path
+
+    folder = Path(tempfile.mkdtemp())
+    waypoints = folder / "w.csv"
+    waypoints.write_text("t,x,y,z\n0,2.5,0.0,0.3\n20,2.0,0.8,0.6\n40,2.2,-0.5,1.0\n60,2.2,0.3,0.2\n")
+    samples = 60_001
+    model = load_robot(with_visuals=False).model
+    loop = best(lambda: rnea_loop_seconds(model, samples), repeat)
+    bare = best(lambda: script_seconds(BARE_RNEA_SCRIPT, str(default_urdf_path()), str(samples)), repeat)
+    argv = ["torques", str(waypoints), "--out", str(folder / "p.csv"), "--rate", "1000"]
+    t = best(lambda: process_seconds(argv), repeat)
+    return [
+        f"torques, 60 s, 4 waypoints, 1 kHz ({samples} rows): whole process {t:.3f} s = {t / loop:.2f}x the bare "
+        f"RNEA loop ({loop:.3f} s; target {TORQUES_TARGET}x), {t / bare:.2f}x a whole process running that loop "
+        f"({bare:.3f} s)"
+    ]
+
+
+def bench_simulate(repeat: int) -> list[str]:
+    from spacearm_pin import default_urdf_path
+
+    bare = best(lambda: script_seconds(BARE_SIM_SCRIPT, str(default_urdf_path())), repeat)
+    t = best(lambda: process_seconds(["simulate", "--torque", "1,0.5,0.2", "--duration", "5", "--dt", "0.1"]), repeat)
+    return [
+        f"simulate 5 s: whole process {t:.3f} s = {t / bare:.2f}x a whole process of bare solve_ivp + ABA at the "
+        f"same tolerances ({bare:.3f} s; target {SIMULATE_TARGET}x)"
+    ]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=300_000)
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--only", nargs="*", choices=["verify", "lagrange-euler"])
+    names = ["verify", "lagrange-euler", "torques", "simulate"]
+    parser.add_argument("--only", nargs="*", choices=names)
     args = parser.parse_args()
-    only = set(args.only or ["verify", "lagrange-euler"])
+    only = set(args.only or names)
     lines: list[str] = []
     if "verify" in only:
         lines += bench_verify(args.samples, args.repeat)
     if "lagrange-euler" in only:
         lines += bench_lagrange_euler("xarm7", min(args.samples, 20_000), args.repeat)
+    if "torques" in only:
+        lines += bench_torques(args.repeat)
+    if "simulate" in only:
+        lines += bench_simulate(args.repeat)
     print("\n".join(lines))
 
 

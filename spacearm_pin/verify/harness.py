@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..constants import DEFAULT_ATOL, DEFAULT_RTOL
 from ..exceptions import SpacearmError
 from ..model import load_robot
 from .diagnosis import Term, diagnose_function, diagnose_products, trig_basis, velocity_monomials
@@ -28,10 +29,6 @@ from .reference import PinocchioReference
 from .states import StateSet, sample_states
 from .structure import StructuralCheck, structural_checks
 
-#: Default relative tolerance of the comparison (of each joint's torque scale).
-DEFAULT_RTOL = 1e-8
-#: Absolute tolerance [N m or N] added to the relative one (for joints with tiny torques).
-DEFAULT_ATOL = 1e-9
 #: States in one batch (bounds memory; small enough to stay in cache).
 CHUNK = 20_000
 #: Random states (besides all probes) used for the pair split and the diagnosis.

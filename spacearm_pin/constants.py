@@ -1,0 +1,8 @@
+"""Default tolerances shared by the command line and the library (a light module, cheap to import)."""
+
+#: Default relative tolerance of the dynamics comparison (of each joint's torque scale).
+DEFAULT_RTOL = 1e-8
+#: Absolute tolerance [N m or N] added to the relative one (for joints with tiny torques).
+DEFAULT_ATOL = 1e-9
+#: Default relative and absolute tolerances of the simulations' ``solve_ivp``.
+SIM_RTOL, SIM_ATOL = 1e-9, 1e-11

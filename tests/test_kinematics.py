@@ -1,0 +1,105 @@
+"""Forward kinematics, analytic IK (all branches) and numerical IK."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from cases import PAPER, SEED, rng
+
+from spacearm_pin import find_robot_urdf, load_robot
+from spacearm_pin.kinematics import ArmKinematics, UnreachableError, numerical_ik
+
+#: Position agreement [m] of FK/IK round trips.
+POSITION_ATOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def arm():
+    robot = load_robot(with_visuals=False)
+    return robot, ArmKinematics.from_model(robot.model)
+
+
+def test_fk_and_tool_velocity_match_pinocchio(arm):
+    robot, kin = arm
+    model, data = robot.model, robot.data
+    tool = model.getFrameId("tool")
+    gen = rng(10)
+    for _ in range(100):
+        q, v = gen.uniform(-1.5, 1.5, 3), gen.normal(size=3)
+        pin.forwardKinematics(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        np.testing.assert_allclose(kin.tool_position(q), data.oMf[tool].translation, atol=POSITION_ATOL)
+        vel = pin.getFrameVelocity(model, data, tool, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear
+        np.testing.assert_allclose(kin.tool_velocity(q, v), vel, atol=POSITION_ATOL)
+
+
+def test_ik_round_trip_returns_the_nearest_branch(arm):
+    _, kin = arm
+    gen = rng(11)
+    for _ in range(300):
+        q = gen.uniform(-np.pi / 2, np.pi / 2, 3)
+        p = kin.tool_position(q)
+        branches = kin.ik_solutions(p)
+        assert any(np.allclose(b, q, atol=1e-7) for b in branches), f"seed {SEED}: q = {q}"
+        for b in branches:
+            np.testing.assert_allclose(kin.tool_position(b), p, atol=POSITION_ATOL)
+        np.testing.assert_allclose(kin.inverse(p, q + 0.01), q, atol=1e-7)
+
+
+def test_elbow_branches_and_nearest_choice(arm):
+    _, kin = arm
+    q_up = np.array([0.2, 0.3, 0.8])
+    p = kin.tool_position(q_up)
+    q_down = next(b for b in kin.ik_solutions(p) if abs(b[2] + 0.8) < 1e-9)
+    assert q_down[1] > q_up[1]
+    np.testing.assert_allclose(kin.inverse(p, q_down), q_down, atol=1e-9)
+    np.testing.assert_allclose(kin.inverse(p, q_up), q_up, atol=1e-9)
+
+
+def test_numerical_ik_agrees_with_analytic(arm):
+    robot, kin = arm
+    gen = rng(12)
+    for _ in range(20):
+        q = gen.uniform(-1.2, 1.2, 3)
+        p = kin.tool_position(q)
+        result = numerical_ik(robot.model, "tool", p, q + gen.normal(scale=0.1, size=3))
+        assert result.converged, f"seed {SEED}: target {p}"
+        np.testing.assert_allclose(kin.tool_position(result.q), p, atol=1e-9)
+
+
+def test_numerical_ik_on_ur5():
+    robot = load_robot(find_robot_urdf("ur5"), with_visuals=False)
+    model, data = robot.model, robot.data
+    frame = model.frames[-1].name
+    q_target = np.array([0.3, -1.0, 1.2, -0.5, 0.4, 0.1])
+    pin.framesForwardKinematics(model, data, q_target)
+    target = data.oMf[model.getFrameId(frame)].translation.copy()
+    result = numerical_ik(model, frame, target, q_target + 0.2)
+    assert result.converged and result.error < 1e-9
+
+
+def test_stretched_and_near_singular_poses(arm):
+    _, kin = arm
+    np.testing.assert_allclose(kin.inverse(np.array([3.0, 0.0, 0.0])), 0.0, atol=1e-7)
+    q = kin.inverse(np.array([3.0 - 1e-7, 0.0, 0.0]))
+    assert np.all(np.isfinite(q))
+    np.testing.assert_allclose(kin.tool_position(q), [3.0 - 1e-7, 0, 0], atol=1e-9)
+
+
+def test_outside_the_workspace_says_by_how_much(arm):
+    _, kin = arm
+    l1, l2, l3 = PAPER.lengths
+    target = np.array([10.0, 10.0, 10.0])
+    excess = np.hypot(np.hypot(10, 10) - l1, 10) - (l2 + l3)
+    with pytest.raises(UnreachableError, match="outside the workspace") as info:
+        kin.inverse(target)
+    assert info.value.excess == pytest.approx(excess, abs=1e-9)
+    assert f"{excess:.4g} m" in str(info.value)
+
+
+def test_outside_the_joint_ranges_names_the_joint(arm):
+    _, kin = arm
+    with pytest.raises(UnreachableError, match="outside the joint ranges") as info:
+        kin.inverse(np.array([-2.0, 0.0, 0.0]))
+    assert "exceeds joint" in str(info.value) and info.value.excess > 0
