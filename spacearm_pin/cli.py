@@ -292,6 +292,69 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    """``spacearm view``: the arm playing a motion in the browser, or a static HTML page."""
+    import signal
+    import time
+
+    from .model import load_robot
+    from .viewer.scene import demo_motion, read_motion_csv
+    from .viewer.server import check_port
+
+    if args.demo == bool(args.profile):
+        raise UsageError("give a PROFILE.csv or --demo (one of the two)")
+    if args.port is not None:
+        check_port(args.port)
+    if args.html:
+        _check_output_folder(args.html)
+    motion = None if args.demo else read_motion_csv(args.profile)
+    robot = load_robot()
+    if args.demo:
+        motion = demo_motion(robot)
+    if args.waypoints:
+        from dataclasses import replace
+
+        from .kinematics import ArmKinematics
+        from .torques import read_waypoints
+
+        waypoints = read_waypoints(args.waypoints)
+        points = waypoints.values
+        if waypoints.kind == "q":
+            points = ArmKinematics.from_model(robot.model).tool_position(points)
+        motion = replace(motion, waypoints=points, target=points[-1])
+    if args.html:
+        from .atomic import write_text_atomic
+        from .viewer.scene import static_html
+
+        write_text_atomic(args.html, static_html(robot, motion))
+        print(f"wrote {args.html}")
+        return 0
+    from .viewer.scene import build_scene
+    from .viewer.server import MeshcatServer
+
+    def terminate(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    server = MeshcatServer(args.port).start()
+    try:
+        vis = build_scene(server.zmq_url, robot, motion)
+        print(server.web_url, flush=True)
+        print("serving on 127.0.0.1 only; Ctrl-C to stop", file=sys.stderr, flush=True)
+        end = time.monotonic() + args.for_seconds if args.for_seconds else None
+        try:
+            while end is None or time.monotonic() < end:
+                time.sleep(0.1)
+        except KeyboardInterrupt:
+            pass
+        vis.window.zmq_socket.close()
+    finally:
+        server.stop()
+        signal.signal(signal.SIGTERM, previous)
+    print("stopped", file=sys.stderr)
+    return 0
+
+
 def _check_output_folder(path: str) -> None:
     folder = Path(path).parent
     if str(folder) and not folder.is_dir():
@@ -370,6 +433,15 @@ def build_parser() -> argparse.ArgumentParser:
     torques.add_argument("--urdf", metavar="PATH", help="URDF (default: the paper's arm)")
     torques.add_argument("--json", action="store_true", help="print the summary as JSON")
     torques.set_defaults(func=cmd_torques)
+
+    view = sub.add_parser("view", help="show a motion in the browser (headless meshcat on 127.0.0.1) or as HTML")
+    view.add_argument("profile", nargs="?", metavar="PROFILE.csv", help="profile with t,q1,q2,q3 (torques/simulate)")
+    view.add_argument("--demo", action="store_true", help="a built-in motion through a few waypoints")
+    view.add_argument("--waypoints", metavar="WAYPOINTS.csv", help="mark these waypoints (x,y,z or q1,q2,q3)")
+    view.add_argument("--port", type=int, help="web port (default: the first free one from 7000)")
+    view.add_argument("--for", dest="for_seconds", type=_positive_float, help="serve this many seconds, then stop")
+    view.add_argument("--html", metavar="OUT.html", help="write a self-contained page that plays offline, and exit")
+    view.set_defaults(func=cmd_view)
 
     rep = sub.add_parser("reproduce", help="reproduce the paper end to end, with a verdict per claim")
     rep.add_argument("--out", default="reproduction", metavar="DIR", help="output folder (default reproduction/)")

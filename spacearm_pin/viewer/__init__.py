@@ -1,0 +1,1 @@
+"""Browser inspection: a headless meshcat server on loopback, animations, static HTML."""

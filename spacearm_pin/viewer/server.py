@@ -1,0 +1,186 @@
+"""A meshcat server bound to 127.0.0.1 only, running in a thread of this process.
+
+meshcat-python's own server (``meshcat.servers.zmqserver``) is started as a separate process
+in a session of its own, binds its web port on every interface (IPv4 and IPv6) while
+printing a 127.0.0.1 URL, and outlives ``Visualizer.close()``. Here the same bridge class
+(its ZMQ command handling, scene tree and websocket pool) is set up by hand instead:
+the web server listens on 127.0.0.1 only, the ZMQ socket on a free 127.0.0.1 port, and the
+tornado loop runs in a thread that :meth:`MeshcatServer.stop` ends. Nothing outlives it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import socket
+import threading
+
+from ..exceptions import SpacearmError
+
+#: Host every socket is bound to.
+LOOPBACK = "127.0.0.1"
+#: First web port tried when none is given, and how many after it.
+DEFAULT_PORT, PORT_ATTEMPTS = 7000, 100
+#: Seconds to wait for the server thread to start or stop.
+THREAD_TIMEOUT = 10.0
+
+
+class PortError(SpacearmError):
+    """The web port cannot be used.
+
+    Attributes:
+        port: the port.
+        reason: why.
+    """
+
+    def __init__(self, port: int, reason: str):
+        self.port = port
+        self.reason = reason
+        super().__init__(f"port {port}: {reason}")
+
+
+def check_port(port: int) -> int:
+    """A TCP port number, or :class:`PortError`."""
+    if not 1 <= int(port) <= 65535:
+        raise PortError(port, "expected a TCP port from 1 to 65535")
+    return int(port)
+
+
+def port_is_free(port: int) -> bool:
+    """True when nothing listens on 127.0.0.1:port (a bind succeeds)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind((LOOPBACK, port))
+        except OSError:
+            return False
+    return True
+
+
+def _quiet_app(bridge):
+    """meshcat's web application, without its prints on every connection and its access log."""
+    import logging
+
+    import tornado.web
+    from meshcat.servers.zmqserver import VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache, WebSocketHandler
+
+    class QuietWebSocketHandler(WebSocketHandler):
+        def open(self):
+            self.bridge.websocket_pool.add(self)
+            self.bridge.send_scene(self)
+
+        def on_close(self):
+            self.bridge.websocket_pool.discard(self)
+
+    logging.getLogger("tornado.access").setLevel(logging.ERROR)
+    return tornado.web.Application(
+        [
+            (r"/static/(.*)", StaticFileHandlerNoCache, {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
+            (r"/", QuietWebSocketHandler, {"bridge": bridge}),
+        ]
+    )
+
+
+class MeshcatServer:
+    """meshcat's websocket/ZMQ bridge on loopback, in a background thread.
+
+    Args:
+        port: web port; ``None`` takes the first free one from :data:`DEFAULT_PORT`.
+        serve_web: listen for browsers; ``False`` only takes ZMQ commands (static export).
+
+    Raises:
+        PortError: the given port is busy or invalid, or no port was free.
+    """
+
+    def __init__(self, port: int | None = None, *, serve_web: bool = True):
+        self._requested = None if port is None else check_port(port)
+        self._serve_web = serve_web
+        self._thread: threading.Thread | None = None
+        self._ready = threading.Event()
+        self._error: BaseException | None = None
+        self._bridge = None
+        self._http = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self.port: int | None = None
+        self.zmq_url: str | None = None
+
+    @property
+    def web_url(self) -> str:
+        """URL of the viewer page."""
+        return f"http://{LOOPBACK}:{self.port}/static/"
+
+    def start(self) -> MeshcatServer:
+        """Start serving; returns when the sockets are bound."""
+        self._thread = threading.Thread(target=self._run, name="meshcat-server", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(THREAD_TIMEOUT):
+            raise SpacearmError("the meshcat server did not start")
+        if self._error is not None:
+            raise self._error
+        return self
+
+    def _bind_web(self, app) -> tuple[object, int]:
+        candidates = [self._requested] if self._requested else range(DEFAULT_PORT, DEFAULT_PORT + PORT_ATTEMPTS)
+        for port in candidates:
+            try:
+                return app.listen(port, address=LOOPBACK), port
+            except OSError:
+                if self._requested:
+                    raise PortError(port, "is busy (another program listens on it); choose another --port") from None
+        raise PortError(DEFAULT_PORT, f"no free port from {DEFAULT_PORT} to {DEFAULT_PORT + PORT_ATTEMPTS - 1}")
+
+    def _run(self) -> None:
+        try:
+            import tornado.ioloop
+            import zmq
+            from meshcat.servers.tree import SceneTree
+            from meshcat.servers.zmqserver import ZMQWebSocketBridge
+            from zmq.eventloop.zmqstream import ZMQStream
+
+            self._loop = asyncio.new_event_loop()
+            asyncio.set_event_loop(self._loop)
+            bridge = ZMQWebSocketBridge.__new__(ZMQWebSocketBridge)
+            bridge.host = LOOPBACK
+            bridge.websocket_pool = set()
+            bridge.tree = SceneTree()
+            bridge.app = _quiet_app(bridge)
+            bridge.ioloop = tornado.ioloop.IOLoop.current()
+            if self._serve_web:
+                self._http, self.port = self._bind_web(bridge.app)
+            bridge.fileserver_port = self.port
+            bridge.web_url = self.web_url
+            zmq_socket = ZMQWebSocketBridge.context.socket(zmq.REP)
+            zmq_socket.setsockopt(zmq.LINGER, 0)
+            zmq_socket.bind(f"tcp://{LOOPBACK}:*")
+            bridge.zmq_socket = zmq_socket
+            bridge.zmq_stream = ZMQStream(zmq_socket)
+            bridge.zmq_stream.on_recv(bridge.handle_zmq)
+            bridge.zmq_url = zmq_socket.getsockopt(zmq.LAST_ENDPOINT).decode()
+            self.zmq_url = bridge.zmq_url
+            self._bridge = bridge
+        except BaseException as exc:  # reported to start()
+            self._error = exc
+            self._ready.set()
+            return
+        self._ready.set()
+        try:
+            self._loop.run_forever()
+        finally:
+            if self._http is not None:
+                self._http.stop()
+            for ws in list(bridge.websocket_pool):
+                ws.close()
+            bridge.zmq_stream.close()
+            self._loop.run_until_complete(self._loop.shutdown_asyncgens())
+            self._loop.close()
+
+    def stop(self) -> None:
+        """Stop serving, close every socket and end the thread."""
+        if self._loop is not None and self._thread is not None and self._thread.is_alive():
+            self._loop.call_soon_threadsafe(self._loop.stop)
+            self._thread.join(THREAD_TIMEOUT)
+
+    def __enter__(self) -> MeshcatServer:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()

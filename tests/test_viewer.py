@@ -1,0 +1,210 @@
+"""Browser inspection, tested in a real (headless) Chromium.
+
+These tests skip only when no Chromium is installed (``.ci/run`` installs Debian's), and
+then say so.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spacearm_pin import load_robot
+from spacearm_pin.viewer.scene import demo_motion, static_html
+from spacearm_pin.viewer.server import MeshcatServer, port_is_free
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+needs_chromium = pytest.mark.skipif(
+    CHROMIUM is None, reason="Chromium is not installed (apt-get install chromium); browser tests not run"
+)
+#: Share of pixels that must differ for two screenshots to show different scenes.
+MIN_CHANGED_SHARE = 0.005
+#: Per-channel difference [0, 1] above which a pixel counts as changed.
+PIXEL_TOL = 0.05
+#: A port for the live-server tests, away from the default range.
+TEST_PORT = 7391
+
+
+def screenshot(url: str, path: Path, profile: Path) -> np.ndarray:
+    """Load a URL in headless Chromium, save a screenshot and return its pixels (H, W, 3)."""
+    import matplotlib.image
+
+    profile.mkdir(parents=True, exist_ok=True)
+    subprocess.run(
+        [
+            CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+            f"--user-data-dir={profile}", "--window-size=800,600", "--virtual-time-budget=4000",
+            f"--screenshot={path}", url,
+        ],
+        check=True, capture_output=True, timeout=120,
+    )  # fmt: skip
+    return matplotlib.image.imread(path)[:, :, :3]
+
+
+def changed_share(a: np.ndarray, b: np.ndarray) -> float:
+    """Share of pixels whose colour differs by more than PIXEL_TOL."""
+    return float(np.mean(np.max(np.abs(a - b), axis=2) > PIXEL_TOL))
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot()
+
+
+@pytest.fixture(scope="module")
+def static_pages(robot, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("pages")
+    motion = demo_motion(robot)
+    pages = {
+        "empty": static_html(robot, None),
+        "start": static_html(robot, motion, pose_time=0.0),
+        "end": static_html(robot, motion, pose_time=float(motion.t[-1])),
+        "animated": static_html(robot, motion),
+    }
+    paths = {}
+    for name, html in pages.items():
+        paths[name] = folder / f"{name}.html"
+        paths[name].write_text(html)
+    return paths
+
+
+@needs_chromium
+def test_static_page_draws_the_arm_and_it_moves(static_pages, tmp_path):
+    shots = {
+        name: screenshot(path.as_uri(), tmp_path / f"{name}.png", tmp_path / name)
+        for name, path in static_pages.items()
+    }
+    assert changed_share(shots["start"], shots["empty"]) > MIN_CHANGED_SHARE
+    assert changed_share(shots["animated"], shots["empty"]) > MIN_CHANGED_SHARE
+    assert changed_share(shots["start"], shots["end"]) > MIN_CHANGED_SHARE
+
+
+def test_static_page_is_self_contained(static_pages):
+    html = static_pages["animated"].read_text()
+    assert "MeshCat.Viewer" in html and "handle_command_bytearray" in html
+    assert not re.search(r"""src=["']https?://""", html)
+
+
+def _listeners(pid: int) -> list[str]:
+    """Local addresses of the TCP sockets a process listens on (from ``ss -ltnp``)."""
+    out = subprocess.run(["ss", "-ltnpH"], capture_output=True, text=True, check=True).stdout
+    return [line.split()[3] for line in out.splitlines() if f"pid={pid}," in line]
+
+
+def _start_view(*argv: str) -> tuple[subprocess.Popen, str]:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "spacearm_pin", "view", *argv],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    url = proc.stdout.readline().strip()
+    if not url.startswith("http"):
+        proc.kill()
+        raise AssertionError(f"no URL printed: {url!r} {proc.stderr.read()}")
+    return proc, url
+
+
+def _no_meshcat_processes() -> bool:
+    out = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+    return "meshcat.servers.zmqserver" not in out
+
+
+@needs_chromium
+def test_live_server_loopback_only_draws_and_stops_on_ctrl_c(static_pages, tmp_path):
+    assert port_is_free(TEST_PORT)
+    proc, url = _start_view("--demo", "--port", str(TEST_PORT), "--for", "120")
+    try:
+        assert url == f"http://127.0.0.1:{TEST_PORT}/static/"
+        listeners = _listeners(proc.pid)
+        assert f"127.0.0.1:{TEST_PORT}" in listeners
+        assert listeners and all(addr.startswith("127.0.0.1:") for addr in listeners), listeners
+        live = screenshot(url, tmp_path / "live.png", tmp_path / "live")
+        empty = screenshot(static_pages["empty"].as_uri(), tmp_path / "empty.png", tmp_path / "empty")
+        assert changed_share(live, empty) > MIN_CHANGED_SHARE
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=20) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert port_is_free(TEST_PORT)
+    assert _no_meshcat_processes()
+    with pytest.raises(ProcessLookupError):
+        os.kill(proc.pid, 0)
+
+
+def test_for_seconds_ends_cleanly():
+    proc, _ = _start_view("--demo", "--port", str(TEST_PORT), "--for", "1")
+    assert proc.wait(timeout=30) == 0
+    assert "stopped" in proc.stderr.read()
+    assert port_is_free(TEST_PORT) and _no_meshcat_processes()
+
+
+def test_busy_port():
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", TEST_PORT))
+        busy.listen()
+        proc = subprocess.run(
+            [sys.executable, "-m", "spacearm_pin", "view", "--demo", "--port", str(TEST_PORT), "--for", "1"],
+            capture_output=True, text=True, timeout=60,
+        )  # fmt: skip
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+        assert f"port {TEST_PORT}: is busy" in proc.stderr and "Traceback" not in proc.stderr
+    with MeshcatServer() as first, MeshcatServer() as second:
+        assert second.port > first.port
+
+
+def test_busy_default_port_takes_the_next():
+    with MeshcatServer() as first:
+        proc, url = _start_view("--demo", "--for", "1")
+        assert url != first.web_url and url.startswith("http://127.0.0.1:")
+        assert proc.wait(timeout=30) == 0
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["{missing}"], "file not found"),
+        (["{no_t}"], "missing column(s) t"),
+        (["{no_q}"], "missing column(s) q2, q3"),
+        (["--demo", "--port", "70000"], "port 70000: expected a TCP port"),
+        (["--demo", "--port", "0"], "port 0: expected a TCP port"),
+        ([], "give a PROFILE.csv or --demo"),
+        (["--demo", "--html", "/no/such/dir/x.html"], "does not exist"),
+    ],
+)
+def test_bad_input(tmp_path, argv, fragment):
+    no_t = tmp_path / "no_t.csv"
+    no_t.write_text("q1,q2,q3\n0,0,0\n0.1,0,0\n")
+    no_q = tmp_path / "no_q.csv"
+    no_q.write_text("t,q1\n0,0\n1,0.1\n")
+    args = [a.format(missing=tmp_path / "none.csv", no_t=no_t, no_q=no_q) for a in argv]
+    proc = subprocess.run(
+        [sys.executable, "-m", "spacearm_pin", "view", *args, "--for", "1"], capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert fragment in proc.stderr
+    assert _no_meshcat_processes()
+
+
+def test_html_export_of_a_profile(tmp_path):
+    from spacearm_pin.cli import main
+
+    profile = tmp_path / "profile.csv"
+    waypoints = tmp_path / "w.csv"
+    waypoints.write_text("x,y,z\n2.5,0.0,0.3\n2.0,0.8,0.6\n")
+    assert main(["torques", str(waypoints), "--out", str(profile), "--rate", "20"]) == 0
+    out = tmp_path / "motion.html"
+    assert main(["view", str(profile), "--waypoints", str(waypoints), "--html", str(out)]) == 0
+    html = out.read_text()
+    assert "MeshCat.Viewer" in html and len(html) > 100_000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["motion.html", "profile.csv", "w.csv"]
