@@ -322,6 +322,13 @@ def cmd_view(args: argparse.Namespace) -> int:
         if waypoints.kind == "q":
             points = ArmKinematics.from_model(robot.model).tool_position(points)
         motion = replace(motion, waypoints=points, target=points[-1])
+    if args.plan:
+        from dataclasses import replace
+
+        from .viewer.scene import read_plan_json
+
+        points, goal = read_plan_json(args.plan)
+        motion = replace(motion, planner_points=points, target=goal if motion.target is None else motion.target)
     if args.html:
         from .atomic import write_text_atomic
         from .viewer.scene import static_html
@@ -438,6 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("profile", nargs="?", metavar="PROFILE.csv", help="profile with t,q1,q2,q3 (torques/simulate)")
     view.add_argument("--demo", action="store_true", help="a built-in motion through a few waypoints")
     view.add_argument("--waypoints", metavar="WAYPOINTS.csv", help="mark these waypoints (x,y,z or q1,q2,q3)")
+    view.add_argument("--plan", metavar="PLAN.json", help="mark a planner's points (the output of plan --json)")
     view.add_argument("--port", type=int, help="web port (default: the first free one from 7000)")
     view.add_argument("--for", dest="for_seconds", type=_positive_float, help="serve this many seconds, then stop")
     view.add_argument("--html", metavar="OUT.html", help="write a self-contained page that plays offline, and exit")

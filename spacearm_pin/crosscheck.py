@@ -117,6 +117,34 @@ def combine_link_inertias(
     return mass, com, inertia
 
 
+def body_inertias(
+    params: UrdfParams, placements: dict[str, tuple[str, np.ndarray]] | None = None
+) -> dict[str, tuple[list[str], float, np.ndarray, np.ndarray]]:
+    """The inertia of each rigid body: its links combined in the body frame.
+
+    Args:
+        params: URDF parameters from yourdfpy.
+        placements: :func:`body_placements` of ``params`` (computed when not given).
+
+    Returns:
+        Body key (see :func:`body_placements`) -> ``(links, mass [kg], CoM [m] (3,),
+        inertia about the CoM [kg m^2] (3, 3))`` in the body frame.
+    """
+    placements = body_placements(params) if placements is None else placements
+    members: dict[str, list[str]] = {}
+    for link, (body, _) in placements.items():
+        members.setdefault(body, []).append(link)
+    out = {}
+    for body, links in members.items():
+        parts = []
+        for link in links:
+            lp, transform = params.links[link], placements[link][1]
+            rot = transform[:3, :3]
+            parts.append((lp.mass, rot @ lp.com + transform[:3, 3], rot @ lp.inertia @ rot.T))
+        out[body] = (links, *combine_link_inertias(parts))
+    return out
+
+
 def crosscheck_parsers(urdf: str | Path | None = None) -> CrosscheckReport:
     """Compare every number Pinocchio and yourdfpy read from one URDF.
 
@@ -149,16 +177,7 @@ def compare_parsed(params: UrdfParams, model: pin.Model) -> CrosscheckReport:
             report.mismatches.append(ParserMismatchError(item, what, pin_value, urdf_value))
 
     placements = body_placements(params)
-    bodies: dict[str, list[str]] = {}
-    for link, (body, _) in placements.items():
-        bodies.setdefault(body, []).append(link)
-    for body, links in bodies.items():
-        parts = []
-        for link in links:
-            lp, transform = params.links[link], placements[link][1]
-            rot = transform[:3, :3]
-            parts.append((lp.mass, rot @ lp.com + transform[:3, 3], rot @ lp.inertia @ rot.T))
-        mass, com, inertia = combine_link_inertias(parts)
+    for body, (links, mass, com, inertia) in body_inertias(params, placements).items():
         joint_id = 0 if body == params.root else model.getJointId(body)
         if joint_id >= model.njoints:
             report.mismatches.append(ParserMismatchError(f"joint {body}", "presence", "absent", "present"))

@@ -30,8 +30,17 @@ needs_chromium = pytest.mark.skipif(
 MIN_CHANGED_SHARE = 0.005
 #: Per-channel difference [0, 1] above which a pixel counts as changed.
 PIXEL_TOL = 0.05
-#: A port for the live-server tests, away from the default range.
-TEST_PORT = 7391
+
+
+def _free_port() -> int:
+    """A port nothing listens on now (the kernel's choice), for the live-server tests."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+#: The live-server tests' port, chosen when the tests start.
+TEST_PORT = _free_port()
 
 
 def screenshot(url: str, path: Path, profile: Path) -> np.ndarray:
@@ -196,15 +205,44 @@ def test_bad_input(tmp_path, argv, fragment):
     assert _no_meshcat_processes()
 
 
-def test_html_export_of_a_profile(tmp_path):
+def test_html_export_of_a_profile(tmp_path, capsys):
     from spacearm_pin.cli import main
 
     profile = tmp_path / "profile.csv"
     waypoints = tmp_path / "w.csv"
     waypoints.write_text("x,y,z\n2.5,0.0,0.3\n2.0,0.8,0.6\n")
     assert main(["torques", str(waypoints), "--out", str(profile), "--rate", "20"]) == 0
+    capsys.readouterr()
+    plan = tmp_path / "plan.json"
+    assert main(["plan", "--method", "bisection", "--start", "2.5,0,0.3", "--goal", "2.0,0.8,0.6", "--json"]) == 0
+    plan.write_text(capsys.readouterr().out)
     out = tmp_path / "motion.html"
-    assert main(["view", str(profile), "--waypoints", str(waypoints), "--html", str(out)]) == 0
+    argv = ["view", str(profile), "--waypoints", str(waypoints), "--plan", str(plan), "--html", str(out)]
+    assert main(argv) == 0
     html = out.read_text()
     assert "MeshCat.Viewer" in html and len(html) > 100_000
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["motion.html", "profile.csv", "w.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["motion.html", "plan.json", "profile.csv", "w.csv"]
+
+
+def test_scene_holds_the_arm_path_points_and_animation(robot):
+    from dataclasses import replace
+
+    from meshcat.servers.tree import find_node, walk
+
+    from spacearm_pin.viewer.scene import build_scene
+
+    motion = replace(demo_motion(robot), planner_points=np.array([[2.0, 0.0, 0.5], [2.1, 0.1, 0.5]]))
+    with MeshcatServer(serve_web=False) as server:
+        vis = build_scene(server.zmq_url, robot, motion)
+        vis.window.zmq_socket.close()
+        tree = server._bridge.tree
+        for path in (
+            ["meshcat", "motion", "tool_path"],
+            ["meshcat", "motion", "capture_tolerance"],
+            ["meshcat", "motion", "planner", "1"],
+        ):
+            assert find_node(tree, path).object is not None, path
+        assert len(find_node(tree, ["meshcat", "motion", "waypoints"])) == len(motion.waypoints)
+        assert any(node.animation is not None for node in walk(tree))
+        arm = find_node(tree, ["meshcat", "spacearm"])
+        assert sum(1 for node in walk(arm) if node.object is not None) == robot.visual_model.ngeoms

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..crosscheck import body_placements, combine_link_inertias
+from ..crosscheck import body_inertias, body_placements
 from ..exceptions import SpacearmError
 from ..urdf_params import MOVING_JOINT_TYPES, UrdfParams, read_urdf_params
 
@@ -122,17 +122,12 @@ class LagrangeEuler:
                 raise SpacearmError(f"joint names {joint_names} do not match the URDF's joints {order}")
             order = list(joint_names)
         index = {name: i for i, name in enumerate(order)}
+        inertias = body_inertias(params, placements)
         joints: list[_Joint] = [None] * len(order)  # type: ignore[list-item]
         for name in order:
             joint = params.joints[name]
             parent_body, parent_in_body = placements[joint.parent]
-            links = [link for link, (body, _) in placements.items() if body == name]
-            parts = []
-            for link in links:
-                lp, transform = params.links[link], placements[link][1]
-                rot = transform[:3, :3]
-                parts.append((lp.mass, rot @ lp.com + transform[:3, 3], rot @ lp.inertia @ rot.T))
-            mass, com, inertia = combine_link_inertias(parts)
+            _, mass, com, inertia = inertias[name]
             joints[index[name]] = _Joint(
                 name=name,
                 kind="prismatic" if joint.type == "prismatic" else "revolute",

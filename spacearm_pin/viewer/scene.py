@@ -111,6 +111,28 @@ def read_motion_csv(path: str | Path) -> Motion:
     return Motion(table[:, 0], table[:, 1:], np.zeros((0, 3)), np.zeros((0, 3)), None)
 
 
+def read_plan_json(path: str | Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """Planner points [m] and goal [m] from the output of ``spacearm plan --json``.
+
+    Raises:
+        MotionFileError: missing file, not JSON, or no ``points`` list of [x, y, z].
+    """
+    import json
+
+    path = Path(path)
+    if not path.is_file():
+        raise MotionFileError(path, "file not found (expected the output of spacearm plan --json)")
+    try:
+        data = json.loads(path.read_text())
+        points = np.asarray(data["points"], dtype=float).reshape(-1, 3)
+        goal = np.asarray(data["goal"], dtype=float).reshape(3) if "goal" in data else None
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError):
+        raise MotionFileError(path, "expected JSON with a 'points' list of [x, y, z] (spacearm plan --json)") from None
+    if not np.all(np.isfinite(points)):
+        raise MotionFileError(path, "a point is not finite")
+    return points, goal
+
+
 def demo_motion(robot: Robot) -> Motion:
     """A short built-in motion of the arm through :data:`DEMO_WAYPOINTS` at 0.3 m/s."""
     from ..torques import Waypoints, profile_from_waypoints
@@ -151,7 +173,9 @@ def build_scene(zmq_url: str, robot: Robot, motion: Motion | None, *, pose_time:
     vis["/Cameras/default/rotated/<object>"].set_property("position", CAMERA_OFFSET)
     if motion is None:
         return vis
-    viz = MeshcatVisualizer(robot.model, robot.visual_model, robot.visual_model)
+    import pinocchio as pin
+
+    viz = MeshcatVisualizer(robot.model, pin.GeometryModel(), robot.visual_model)  # visuals only
     with contextlib.redirect_stdout(io.StringIO()):
         viz.initViewer(viewer=vis)
         viz.loadViewerModel(rootNodeName="spacearm")
