@@ -110,7 +110,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     from .verify.loader import model_from_spec
     from .verify.report import report_to_dict, report_to_markdown, report_to_text
 
-    gravity = parse_vector(args.gravity, length=3, name="--gravity") if args.gravity else None
+    gravity = tuple(parse_vector(args.gravity, length=3, name="--gravity")) if args.gravity else None
     urdf = _resolve_urdf(args)
     robot = load_robot(urdf, gravity=gravity, with_visuals=False)
     if args.model in BUILTIN_MODELS:
@@ -309,7 +309,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         _check_output_folder(args.html)
     motion = None if args.demo else read_motion_csv(args.profile)
     robot = load_robot()
-    if args.demo:
+    if motion is None:
         motion = demo_motion(robot)
     if args.waypoints:
         from dataclasses import replace

@@ -54,10 +54,10 @@ def motion_metrics(
         JSON-ready figures, plus the sampled ``t``, ``p_tool``, ``q`` and ``tau`` arrays under
         the key ``_arrays``.
     """
-    q_knots = [np.asarray(q_start, float)]
+    knots = [np.asarray(q_start, float)]
     for p in plan.points:
-        q_knots.append(kin.inverse(p, q_knots[-1]))
-    q_knots = np.array(q_knots)
+        knots.append(kin.inverse(p, knots[-1]))
+    q_knots = np.array(knots)
     if timing == "paper":
         t_knots = np.arange(len(q_knots)) * PAPER_STEP
     elif timing == "plan":

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -106,10 +107,10 @@ def combine_link_inertias(
     Returns:
         ``(mass, com, inertia about the combined com)`` in the body frame.
     """
-    mass = sum(m for m, _, _ in parts)
+    mass = float(sum(m for m, _, _ in parts))
     if mass == 0.0:
-        return 0.0, np.zeros(3), sum((i for _, _, i in parts), np.zeros((3, 3)))
-    com = sum(m * c for m, c, _ in parts) / mass
+        return 0.0, np.zeros(3), np.sum([i for _, _, i in parts], axis=0) if parts else np.zeros((3, 3))
+    com = np.sum([m * c for m, c, _ in parts], axis=0) / mass
     inertia = np.zeros((3, 3))
     for m, c, i in parts:
         d = c - com
@@ -171,7 +172,7 @@ def compare_parsed(params: UrdfParams, model: pin.Model) -> CrosscheckReport:
     """
     report = CrosscheckReport(path=params.path)
 
-    def compare(item: str, what: str, pin_value: object, urdf_value: object) -> None:
+    def compare(item: str, what: str, pin_value: Any, urdf_value: Any) -> None:
         report.compared += int(np.size(urdf_value))
         if not _close(pin_value, urdf_value):
             report.mismatches.append(ParserMismatchError(item, what, pin_value, urdf_value))

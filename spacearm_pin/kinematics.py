@@ -161,16 +161,16 @@ class ArmKinematics:
                 f"{excess:.4g} m beyond the reach of links 2-3 ({self.l2 + self.l3:.4g} m from joint 2)",
             )
         inside = []
-        best_violation = (np.inf, None, None)
+        violations = []
         for sol in solutions:
             violation = np.maximum(self.lower - sol, sol - self.upper)
             worst = int(np.argmax(violation))
             if violation[worst] <= RANGE_TOL:
                 inside.append(np.clip(sol, self.lower, self.upper))
-            elif violation[worst] < best_violation[0]:
-                best_violation = (float(violation[worst]), worst, sol)
+            else:
+                violations.append((float(violation[worst]), worst, sol))
         if not inside:
-            excess, joint, sol = best_violation
+            excess, joint, sol = min(violations, key=lambda item: item[0])
             raise UnreachableError(
                 p,
                 "outside the joint ranges",

@@ -6,6 +6,7 @@ The paper's arm is in micro-gravity, so every model loaded here has **zero gravi
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -45,7 +46,7 @@ class Robot:
 def load_robot(
     urdf: str | Path | None = None,
     *,
-    gravity: tuple[float, float, float] | np.ndarray | None = None,
+    gravity: Sequence[float] | np.ndarray | None = None,
     with_visuals: bool = True,
 ) -> Robot:
     """Load a URDF into Pinocchio.

@@ -100,7 +100,7 @@ def bisection_plan(start: np.ndarray, goal: np.ndarray, tol: float) -> Plan:
     p0, pf = _check(start, goal)
     if not tol > 0:
         raise SpacearmError(f"tol {tol}: expected a capture precision > 0")
-    pts = []
+    pts: list[np.ndarray] = []
     p = p0
     while not pts or np.linalg.norm(pf - pts[-1]) > tol:
         if len(pts) >= MAX_BISECTION_POINTS:

@@ -173,9 +173,9 @@ def simulate(
             def ev(t, y, k=k, limit=limit):
                 return y[k] - limit
 
-            ev.terminal = stop_at_limits
-            ev.direction = -1 if bound == "lower" else 1
-            ev.meta = (k, bound, float(limit))
+            ev.terminal = stop_at_limits  # type: ignore[attr-defined]  # solve_ivp reads these attributes
+            ev.direction = -1 if bound == "lower" else 1  # type: ignore[attr-defined]
+            ev.meta = (k, bound, float(limit))  # type: ignore[attr-defined]
             events.append(ev)
     steps = int(np.floor(duration / dt + 1e-9))
     t_eval = np.arange(steps + 1) * dt
@@ -189,7 +189,7 @@ def simulate(
         raise SpacearmError(f"integration failed: {sol.message}")
     found = []
     for ev, times in zip(events, sol.t_events or [], strict=False):
-        k, bound, limit = ev.meta
+        k, bound, limit = ev.meta  # type: ignore[attr-defined]
         found += [RangeEvent(float(t), k + 1, bound, limit) for t in times]
     found.sort(key=lambda e: e.t)
     y = sol.y.T

@@ -69,7 +69,7 @@ def sample_times(duration: float, rate: float, extra: np.ndarray | None = None, 
     """
     count = int(np.floor(duration * rate + 1e-9))
     t = start + np.arange(count + 1) / rate
-    parts = [t[t < start + duration - TIME_TOL], [start + duration]]
+    parts: list[np.ndarray] = [t[t < start + duration - TIME_TOL], np.array([start + duration])]
     if extra is not None:
         parts.append(np.asarray(extra, dtype=float))
     t = np.unique(np.concatenate(parts))

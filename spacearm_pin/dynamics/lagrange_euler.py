@@ -142,9 +142,9 @@ class LagrangeEuler:
         self.gravity = np.zeros(3) if gravity is None else np.asarray(gravity, float).reshape(3)
         # ancestors[j]: moving joints from the root to j, j included (root first).
         self.ancestors: list[list[int]] = []
-        for j, joint in enumerate(joints):
+        for j, moving in enumerate(joints):
             chain = [j]
-            parent = joint.parent
+            parent = moving.parent
             while parent >= 0:
                 chain.append(parent)
                 parent = joints[parent].parent
@@ -161,7 +161,7 @@ class LagrangeEuler:
         twists = np.zeros((n, self.nv, 4, 4))
         for j in self._root_first:
             joint = self.joints[j]
-            parent = transforms[:, joint.parent] if joint.parent >= 0 else np.eye(4)
+            parent_transform = transforms[:, joint.parent] if joint.parent >= 0 else np.eye(4)
             motion = np.zeros((n, 4, 4))
             motion[:, 3, 3] = 1.0
             generator = np.zeros((4, 4))
@@ -174,7 +174,7 @@ class LagrangeEuler:
                 motion[:, :3, :3] = np.eye(3)
                 motion[:, :3, 3] = q[:, j, None] * joint.axis
                 generator[:3, 3] = joint.axis
-            transforms[:, j] = parent @ joint.placement @ motion
+            transforms[:, j] = parent_transform @ joint.placement @ motion
             rot, pos = transforms[:, j, :3, :3], transforms[:, j, :3, 3]
             # D = T Q T^-1 with T^-1 = [R^T, -R^T p]
             rq = rot @ generator[:3, :3]
@@ -248,12 +248,13 @@ class LagrangeEuler:
         n = v.shape[0]
         omega = np.zeros((n, self.nv, 4, 4))
         lam = np.zeros((n, self.nv, 4, 4))
+        none = np.zeros((n, 4, 4))
         for b in self._root_first:
             parent = self.joints[b].parent
             step = twists[:, b] * v[:, b, None, None]
-            omega_parent = omega[:, parent] if parent >= 0 else 0.0
+            omega_parent = omega[:, parent] if parent >= 0 else none
             omega[:, b] = omega_parent + step
-            lam[:, b] = (lam[:, parent] if parent >= 0 else 0.0) + (2.0 * omega_parent + step) @ step
+            lam[:, b] = (lam[:, parent] if parent >= 0 else none) + (2.0 * omega_parent + step) @ step
         k = lam @ weighted
         for j in reversed(self._root_first):
             parent = self.joints[j].parent

@@ -14,7 +14,7 @@ A joint passes when every part's largest error is within ``rtol * scale + atol``
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -182,7 +182,7 @@ def verify_dynamics(
     seed: int = 0,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
-    gravity: tuple[float, float, float] | None = None,
+    gravity: Sequence[float] | None = None,
     jobs: int = 1,
     structure: bool = True,
     diagnose: bool = True,
@@ -303,15 +303,14 @@ def _detail(
         return (16 * model.velocity_torques(qq, vv) - model.velocity_torques(qq, 2 * vv)) / 12
 
     d_pairs = _pair_coefficients(quadratic_part, q) - _pair_coefficients(ref_velocity, q)
-    d_mass = model.mass_matrix(q) - np.stack(
-        [reference.terms(q, np.zeros_like(q), np.eye(nv)[[j] * len(q)])[0] for j in range(nv)], axis=2
-    )
-    d_grav = model.gravity_torques(q) - reference.terms(q, np.zeros_like(q), np.zeros_like(q))[2]
+    d_mass = model.mass_matrix(q) - reference.mass_matrix(q)
+    d_grav = model.gravity_torques(q) - reference.gravity(q)
     nonquad = model.velocity_torques(q, 2 * v) - 4 * model.velocity_torques(q, v)
     pairs = _motion_labels(nv)
     pair_motion = np.stack([v[:, i] * v[:, j] for i, j in pairs], axis=1)
     residual = (model.terms(q, v, a)[3]) - reference.terms(q, v, a)[3]
-    basis, names = (None, None)
+    basis: np.ndarray | None = None
+    names: list[str] = []
     parents = [int(robot.model.parents[j + 1]) - 1 for j in range(nv)]
     prismatic = [robot.model.joints[j + 1].shortname().startswith("JointModelP") for j in range(nv)]
     for jr in joints:
@@ -349,6 +348,7 @@ def _detail(
         for target, motion, motion_values, size in candidates:
             if size <= tol:
                 continue
+            assert basis is not None
             found, _ = diagnose_function(basis, names, target, motion, float(np.sqrt(np.mean(motion_values**2))))
             for term in found:
                 col = names.index(term.factor)

@@ -123,6 +123,7 @@ class DynamicsModel:
             return self._check(out, (n, self.nv), f"on a batch of {n} states")
         if self._tau is not None:
             return self._per_state(self._tau, (q, v, a), (self.nv,))
+        assert self._bias is not None  # checked in __init__
         mm = self.mass_matrix(q)
         return np.einsum("nij,nj->ni", mm, a) + self._per_state(self._bias, (q, v), (self.nv,))
 

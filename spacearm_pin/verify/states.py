@@ -7,6 +7,7 @@ and continuous joints, displacement [m] for prismatic ones), in Pinocchio's join
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -63,7 +64,7 @@ class StateSet:
             seed=self.seed,
         )
 
-    def state(self, i: int) -> dict[str, object]:
+    def state(self, i: int) -> dict[str, Any]:
         """State i as a JSON-ready dictionary (``q``, ``v``, ``a``, ``label``, ``index``)."""
         return {
             "index": int(i),

@@ -3,6 +3,8 @@
 * M(q) symmetric and positive-definite;
 * ``dM/dt - 2C`` skew-symmetric, where the model gives its own C (dM/dt by central
   differences along qd);
+* ``h = C qd + g`` against Pinocchio's ``nonLinearEffects``; where the model gives C, C against
+  ``computeCoriolisMatrix`` (information only: C is not unique);
 * forward dynamics ``qdd = M^-1 (tau - h)`` of the model against Pinocchio's ABA;
 * energy balance along a short simulated motion of the model under a smooth torque: the
   work of the non-gravity torques equals the change of kinetic energy,
@@ -22,7 +24,7 @@ from .states import StateSet
 #: Relative tolerance of the symmetry, positive-definiteness and ABA checks.
 STRUCTURE_RTOL = 1e-8
 #: Step [s, or the state's units] of the central differences for dM/dt.
-DIFF_STEP = 1e-6
+DIFF_STEP = 1e-5
 #: Relative tolerance of the skew-symmetry check (limited by the central differences).
 SKEW_RTOL = 1e-6
 #: Duration [s] of the energy-balance motion.
@@ -116,7 +118,22 @@ def structural_checks(
                 _rel(skew, mscale) <= SKEW_RTOL,
                 _rel(skew, mscale),
                 SKEW_RTOL,
-                f"max |N + N^T| = {skew:.3g}, N = dM/dt - 2C (relative to max |dM/dt|)",
+                f"max |N + N^T| = {skew:.3g} = {_rel(skew, mscale):.2g} of max |dM/dt|, N = dM/dt - 2C",
+            )
+        )
+        diff = float(np.max(np.abs(model.coriolis_matrix(q, v) - reference.coriolis_matrix(q, v))))
+        cscale = float(np.max(np.abs(reference.coriolis_matrix(q, v)))) or 1.0
+        same = _rel(diff, cscale) <= STRUCTURE_RTOL
+        checks.append(
+            StructuralCheck(
+                "coriolis_matrix_vs_pinocchio",
+                True if same else None,
+                _rel(diff, cscale),
+                STRUCTURE_RTOL,
+                "equal to Pinocchio's computeCoriolisMatrix (the Christoffel factorization)"
+                if same
+                else f"differs from Pinocchio's computeCoriolisMatrix by {diff:.3g} (information only: a valid C "
+                "need not be the Christoffel one; the skew-symmetry check decides)",
             )
         )
     else:
@@ -126,6 +143,18 @@ def structural_checks(
     gen = np.random.default_rng(seed)
     tau = gen.normal(size=q.shape) * np.max(np.abs(mm), axis=(1, 2))[:, None]
     h = model.velocity_torques(q, v) + model.gravity_torques(q)
+    h_ref = reference.bias(q, v)
+    h_err = float(np.max(np.abs(h - h_ref)))
+    h_scale = float(np.max(np.abs(h_ref))) or 1.0
+    checks.append(
+        StructuralCheck(
+            "bias_vs_nonlinear_effects",
+            _rel(h_err, h_scale) <= STRUCTURE_RTOL,
+            _rel(h_err, h_scale),
+            STRUCTURE_RTOL,
+            f"max |h(q, qd) - nonLinearEffects| = {h_err:.3g} (relative to max |h|), h = C qd + g",
+        )
+    )
     qdd = np.linalg.solve(mm, (tau - h)[..., None])[..., 0]
     qdd_ref = reference.aba(q, v, tau)
     err = float(np.max(np.abs(qdd - qdd_ref)))

@@ -13,6 +13,7 @@ from __future__ import annotations
 import asyncio
 import socket
 import threading
+from typing import Any
 
 from ..exceptions import SpacearmError
 
@@ -97,11 +98,11 @@ class MeshcatServer:
         self._thread: threading.Thread | None = None
         self._ready = threading.Event()
         self._error: BaseException | None = None
-        self._bridge = None
-        self._http = None
+        self._bridge: Any = None
+        self._http: Any = None
         self._loop: asyncio.AbstractEventLoop | None = None
         self.port: int | None = None
-        self.zmq_url: str | None = None
+        self.zmq_url: str = ""
 
     @property
     def web_url(self) -> str:
