@@ -10,8 +10,9 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from .constants import DEFAULT_ATOL, DEFAULT_RTOL, SIM_ATOL, SIM_RTOL
 from .exceptions import SpacearmError
@@ -69,24 +70,23 @@ def parse_vector(text: str, *, length: int | None = None, name: str = "value") -
     return values
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"{value} must be > 0")
-    return value
+def _positive(kind: type) -> Callable[[str], Any]:
+    """An argparse type: a positive whole number (``int``) or finite number (``float``)."""
+    noun = "whole number" if kind is int else "number"
+
+    def parse(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a {noun}") from None
+        if not (value > 0 and math.isfinite(value)):
+            raise argparse.ArgumentTypeError(f"{value} must be {'a finite number ' if kind is float else ''}> 0")
+        return value
+
+    return parse
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0 or not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{value} must be a finite number > 0")
-    return value
+_positive_int, _positive_float = _positive(int), _positive(float)
 
 
 class _Progress:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -221,11 +222,17 @@ def verify_dynamics(
     scale = np.zeros(nv)
     max_abs = {p: np.zeros(nv) for p in (*PARTS, "total")}
     arg = {p: np.zeros(nv, dtype=int) for p in (*PARTS, "total")}
+    # Pinocchio's batched RNEA releases the GIL: it runs in a worker thread while this one
+    # evaluates the hand model on the same batch.
+    worker = ThreadPoolExecutor(max_workers=1)
     for lo in range(0, n, CHUNK):
         hi = min(n, lo + CHUNK)
         q, v, a = states.q[lo:hi], states.v[lo:hi], states.a[lo:hi]
-        ref_inertial, ref_velocity, ref_gravity, ref_total = reference.terms(q, v, a)
-        inertial, velocity, grav, total, nonsep = model.terms(q, v, a)
+        pending = worker.submit(reference.terms, q, v, a)
+        try:
+            inertial, velocity, grav, total, nonsep = model.terms(q, v, a)
+        finally:
+            ref_inertial, ref_velocity, ref_gravity, ref_total = pending.result()
         scale = np.maximum(scale, np.max(np.abs(ref_total), axis=0))
         diffs = {
             "inertial": inertial - ref_inertial,
@@ -243,6 +250,7 @@ def verify_dynamics(
             arg[part] = np.where(better, idx + lo, arg[part])
         if progress is not None:
             progress(hi, n)
+    worker.shutdown()
 
     joints = []
     for k in range(nv):
