@@ -98,3 +98,16 @@ def test_lagrange_euler_names_unsupported_joints(write_urdf, kind):
     text = TREE_URDF.replace('<joint name="d" type="revolute">', f'<joint name="d" type="{kind}">')
     with pytest.raises(UnsupportedUrdfError, match=f"joint d has type '{kind}'"):
         LagrangeEuler(write_urdf(text))
+
+
+def test_lagrange_euler_mass_matrix_and_gravity_match_pinocchio():
+    path = find_robot_urdf("ur5")
+    robot = load_robot(path, gravity=EARTH_GRAVITY, with_visuals=False)
+    le = LagrangeEuler(path, gravity=np.array(EARTH_GRAVITY), joint_names=robot.joint_names)
+    q, _, _ = _states(robot.model, n=30, offset=3)
+    data = robot.model.createData()
+    crba = np.array([pin.crba(robot.model, data, x) for x in q])
+    crba = np.triu(crba) + np.swapaxes(np.triu(crba, 1), 1, 2)
+    gravity = np.array([pin.computeGeneralizedGravity(robot.model, data, x) for x in q])
+    _assert_close(le.mass_matrix(q), crba, LAGRANGE_EULER_RTOL, "M")
+    _assert_close(le.gravity_torques(q), gravity, LAGRANGE_EULER_RTOL, "g")
