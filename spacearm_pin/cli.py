@@ -45,12 +45,12 @@ def _add_urdf_options(parser: argparse.ArgumentParser) -> None:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    """``spacearm info``: joints, links, totals, inertia warnings, parser cross-check."""
+    """``spacearm info``: joints, links, totals, inertia warnings, parser cross-check (exit 1 if it fails)."""
     from .info import format_info, robot_info
 
     info = robot_info(_resolve_urdf(args))
     print(json.dumps(info, indent=2) if args.json else format_info(info))
-    return 0
+    return 0 if info["parsers_agree"] else 1
 
 
 def parse_vector(text: str, *, length: int | None = None, name: str = "value") -> list[float]:
