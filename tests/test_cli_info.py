@@ -91,3 +91,19 @@ def test_console_script_real_process(tmp_path):
         [sys.executable, "-m", "spacearm_pin", "info", "--urdf", str(bad)], capture_output=True, text=True
     )
     _one_line_error(proc.returncode, proc.stdout, proc.stderr, "malformed XML")
+
+
+def test_parser_disagreement_fails_info(capsys, monkeypatch):
+    import spacearm_pin.info as info_module
+    from spacearm_pin.crosscheck import CrosscheckReport
+    from spacearm_pin.exceptions import ParserMismatchError
+
+    def disagreeing(path):
+        report = CrosscheckReport(path=path, compared=1)
+        report.mismatches.append(ParserMismatchError("link link2", "mass [kg]", 112.5, 113.0))
+        return report
+
+    monkeypatch.setattr(info_module, "crosscheck_parsers", disagreeing)
+    code, out, _ = run(capsys, "info")
+    assert code == 1
+    assert "DISAGREE" in out and "link link2 mass [kg]: pinocchio 112.5 vs yourdfpy 113.0" in out
