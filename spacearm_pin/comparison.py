@@ -14,11 +14,16 @@ from typing import Any
 
 import numpy as np
 
-from .batch import BatchRnea
 from .kinematics import ArmKinematics
 from .model import Robot
 from .planners import Plan, bisection_plan, linear_plan, smooth_plan
-from .torques import CAPTURE_TOLERANCE, PEAK_POWER_LIMIT, TIP_SPEED_LIMIT, knot_times_for_speed
+from .torques import (
+    CAPTURE_TOLERANCE,
+    PEAK_POWER_LIMIT,
+    TIP_SPEED_LIMIT,
+    knot_times_for_speed,
+    profile_from_trajectory,
+)
 from .trajectory import sample_times, through_waypoints
 
 #: Output rate [Hz] of the compared motions.
@@ -51,8 +56,7 @@ def motion_metrics(
         rate: output rate [Hz].
 
     Returns:
-        JSON-ready figures, plus the sampled ``t``, ``p_tool``, ``q`` and ``tau`` arrays under
-        the key ``_arrays``.
+        JSON-ready figures.
     """
     knots = [np.asarray(q_start, float)]
     for p in plan.points:
@@ -65,12 +69,9 @@ def motion_metrics(
     else:
         t_knots = knot_times_for_speed(q_knots, kin, TIP_SPEED_LIMIT, list(range(len(q_knots))), "plan")
     t = sample_times(float(t_knots[-1]), rate, extra=t_knots)
-    traj = through_waypoints(t_knots, q_knots, t)
-    tau = BatchRnea(robot.model)(traj.q, traj.qd, traj.qdd)
-    p_tool = kin.tool_position(traj.q)
-    tip_speed = np.linalg.norm(kin.tool_velocity(traj.q, traj.qd), axis=1)
-    power = np.sum(np.abs(tau * traj.qd), axis=1)
-    dist = np.linalg.norm(p_tool - plan.goal, axis=1)
+    profile = profile_from_trajectory(robot, kin, through_waypoints(t_knots, q_knots, t), t_knots, q_knots)
+    tip_speed, power = profile.tip_speed, profile.power
+    dist = np.linalg.norm(profile.p_tool - plan.goal, axis=1)
     inside = np.flatnonzero(dist <= CAPTURE_TOLERANCE)
     return {
         "method": plan.method,
@@ -79,12 +80,11 @@ def motion_metrics(
         "duration_s": float(t[-1]),
         "peak_tip_speed_m_s": float(np.max(tip_speed)),
         "tip_speed_ok": bool(np.max(tip_speed) <= TIP_SPEED_LIMIT * (1 + 1e-6)),
-        "peak_torque_Nm": float(np.max(np.abs(tau))),
+        "peak_torque_Nm": float(np.max(np.abs(profile.tau))),
         "peak_power_W": float(np.max(power)),
         "power_ok": bool(np.max(power) <= PEAK_POWER_LIMIT),
         "capture_time_s": float(t[inside[0]]) if inside.size else None,
         "final_error_m": float(dist[-1]),
-        "_arrays": {"t": t, "p_tool": p_tool, "q": traj.q, "tau": tau, "tip_speed": tip_speed},
     }
 
 

@@ -324,8 +324,7 @@ def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             figures=["fig6_7_planners.png"], numbers={"count": bis.count, "final_error": bis.final_error},
         )
     )  # fmt: skip
-    rows = compare_planners(robot, COMPARE_START, COMPARE_GOAL)
-    table = [{k: v for k, v in r.items() if k != "_arrays"} for r in rows]
+    table = compare_planners(robot, COMPARE_START, COMPARE_GOAL)
     plot_comparison(table, folder / "planner_comparison.png", "planners driving the real arm")
     by = {r["label"]: r for r in table}
     ours = by["smooth (ours)"]

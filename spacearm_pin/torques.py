@@ -261,13 +261,35 @@ def profile_from_waypoints(
             f"the motion between rows {waypoints.rows[k]} and {waypoints.rows[k + 1]} leaves joint {j + 1}'s "
             f"range [{kin.lower[j]:.6g}, {kin.upper[j]:.6g}] (reaches {traj.q[i, j]:.6g} rad at t = {t[i]:.4g} s)",
         )
+    profile = profile_from_trajectory(robot, kin, traj, t_knots, q_knots, jobs=jobs)
+    profile.summary = profile_summary(profile, robot, speed)
+    return profile
+
+
+def profile_from_trajectory(
+    robot: Robot,
+    kin: ArmKinematics,
+    traj: JointTrajectory,
+    t_knots: np.ndarray,
+    q_knots: np.ndarray,
+    *,
+    jobs: int = 1,
+) -> TorqueProfile:
+    """Torques (Pinocchio's RNEA), tool positions, tip speeds and powers along a trajectory.
+
+    Args:
+        robot: the arm. kin: its kinematics. traj: the sampled joint trajectory.
+        t_knots: waypoint times [s], shape (K,). q_knots: waypoint angles [rad], shape (K, 3).
+        jobs: threads for the batched RNEA.
+
+    Returns:
+        The profile, without its summary.
+    """
     tau = BatchRnea(robot.model, jobs=jobs)(traj.q, traj.qd, traj.qdd)
     p_tool = kin.tool_position(traj.q)
     tip_speed = np.linalg.norm(kin.tool_velocity(traj.q, traj.qd), axis=1)
     power = np.sum(np.abs(tau * traj.qd), axis=1)
-    profile = TorqueProfile(traj, tau, p_tool, tip_speed, power, np.asarray(t_knots, float), q_knots)
-    profile.summary = profile_summary(profile, robot, speed)
-    return profile
+    return TorqueProfile(traj, tau, p_tool, tip_speed, power, np.asarray(t_knots, float), np.asarray(q_knots))
 
 
 def profile_summary(profile: TorqueProfile, robot: Robot, speed: float = TIP_SPEED_LIMIT) -> dict[str, Any]:

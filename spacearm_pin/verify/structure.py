@@ -109,7 +109,8 @@ def structural_checks(
     )
     if model.has_coriolis:
         mdot = (model.mass_matrix(q + DIFF_STEP * v) - model.mass_matrix(q - DIFF_STEP * v)) / (2 * DIFF_STEP)
-        n_mat = mdot - 2.0 * model.coriolis_matrix(q, v)
+        coriolis, coriolis_ref = model.coriolis_matrix(q, v), reference.coriolis_matrix(q, v)
+        n_mat = mdot - 2.0 * coriolis
         skew = float(np.max(np.abs(n_mat + np.swapaxes(n_mat, 1, 2))))
         mscale = float(np.max(np.abs(mdot))) or 1.0
         checks.append(
@@ -121,8 +122,8 @@ def structural_checks(
                 f"max |N + N^T| = {skew:.3g} = {_rel(skew, mscale):.2g} of max |dM/dt|, N = dM/dt - 2C",
             )
         )
-        diff = float(np.max(np.abs(model.coriolis_matrix(q, v) - reference.coriolis_matrix(q, v))))
-        cscale = float(np.max(np.abs(reference.coriolis_matrix(q, v)))) or 1.0
+        diff = float(np.max(np.abs(coriolis - coriolis_ref)))
+        cscale = float(np.max(np.abs(coriolis_ref))) or 1.0
         same = _rel(diff, cscale) <= STRUCTURE_RTOL
         checks.append(
             StructuralCheck(
