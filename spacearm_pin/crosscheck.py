@@ -146,17 +146,17 @@ def body_inertias(
     return out
 
 
-def crosscheck_parsers(urdf: str | Path | None = None) -> CrosscheckReport:
+def crosscheck_parsers(urdf: str | Path | UrdfParams | None = None) -> CrosscheckReport:
     """Compare every number Pinocchio and yourdfpy read from one URDF.
 
     Args:
-        urdf: path of the URDF; ``None`` means the paper's arm.
+        urdf: path of the URDF (``None`` means the paper's arm), or what yourdfpy already read.
 
     Returns:
         A report; ``report.passed`` is True when every mass, CoM, inertia, joint type,
         placement, axis and limit agrees within :data:`PARSER_RTOL` / :data:`PARSER_ATOL`.
     """
-    params = read_urdf_params(urdf)
+    params = urdf if isinstance(urdf, UrdfParams) else read_urdf_params(urdf)
     return compare_parsed(params, load_robot(params.path, with_visuals=False).model)
 
 

@@ -31,7 +31,7 @@ def robot_info(urdf: str | Path | None = None) -> dict[str, Any]:
         ``parser_mismatches``, and ``gravity_m_s2`` (zero: the toolkit's default).
     """
     params = read_urdf_params(urdf)
-    cross = crosscheck_parsers(params.path)
+    cross = crosscheck_parsers(params)
     joints = [
         {
             "name": j.name,

@@ -98,8 +98,8 @@ def test_parser_disagreement_fails_info(capsys, monkeypatch):
     from spacearm_pin.crosscheck import CrosscheckReport
     from spacearm_pin.exceptions import ParserMismatchError
 
-    def disagreeing(path):
-        report = CrosscheckReport(path=path, compared=1)
+    def disagreeing(params):
+        report = CrosscheckReport(path=params.path, compared=1)
         report.mismatches.append(ParserMismatchError("link link2", "mass [kg]", 112.5, 113.0))
         return report
 
