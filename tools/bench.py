@@ -301,6 +301,18 @@ y0 = np.concatenate([pin.neutral(model), np.zeros(model.nv)])
 solve_ivp(rhs, (0.0, 5.0), y0, t_eval=np.arange(51) * 0.1, rtol=1e-10, atol=1e-12)
 """
 
+BARE_FLOATING_RNEA_SCRIPT = """
+import sys, numpy as np, pinocchio as pin
+model = pin.buildModelFromUrdf(sys.argv[1], pin.JointModelFreeFlyer()); data = model.createData()
+n = int(sys.argv[2])
+gen = np.random.default_rng(0)
+q = gen.uniform(-1, 1, size=(n, model.nq))
+q[:, 3:7] /= np.linalg.norm(q[:, 3:7], axis=1, keepdims=True)
+v, a = (gen.uniform(-1, 1, size=(n, model.nv)) for _ in range(2))
+for i in range(n):
+    pin.rnea(model, data, q[i], v[i], a[i])
+"""
+
 #: Issue targets of the floating base: ``simulate`` against bare ``solve_ivp`` on the free-flyer ABA,
 #: ``verify --base floating`` against a bare loop of full-system RNEA.
 FLOATING_SIMULATE_TARGET, FLOATING_VERIFY_TARGET = 1.3, 3.0
@@ -319,6 +331,7 @@ def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:
     loop = best(lambda: rnea_loop_seconds(model, samples), repeat)
     argv = ["verify", "--model", "closed-form", "--base", "floating", "--samples", str(samples), "--no-structure"]
     v = best(lambda: process_seconds(argv), repeat)
+    bare_v = best(lambda: script_seconds(BARE_FLOATING_RNEA_SCRIPT, urdf, str(samples)), repeat)
     from spacearm_pin.verify.builtin import builtin_model
     from spacearm_pin.verify.floating_reference import FloatingReference
     from spacearm_pin.verify.harness import verify_dynamics
@@ -336,9 +349,10 @@ def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:
     return [
         f"simulate --base floating, 5 s: whole process {t:.3f} s = {t / bare:.2f}x a whole process of bare "
         f"solve_ivp on the free-flyer ABA at the same tolerances ({bare:.3f} s; target {FLOATING_SIMULATE_TARGET}x)",
-        f"verify --base floating, {samples} states (no structural checks): whole process {v:.3f} s = {v / loop:.2f}x a "
-        f"bare loop of full-system RNEA over as many states ({loop:.3f} s; target {FLOATING_VERIFY_TARGET}x); in "
-        f"process (without the start-up) {inside:.3f} s = {inside / loop:.2f}x",
+        f"verify --base floating, {samples} states (no structural checks; target {FLOATING_VERIFY_TARGET}x): in process "
+        f"{inside:.3f} s = {inside / loop:.2f}x a bare loop of full-system RNEA over as many states ({loop:.3f} s); "
+        f"whole process {v:.3f} s = {v / bare_v:.2f}x a whole process running that loop ({bare_v:.3f} s), "
+        f"{v / loop:.2f}x the loop alone",
     ]
 
 

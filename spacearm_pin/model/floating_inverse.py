@@ -33,36 +33,41 @@ _UPPER_ROW = np.minimum.outer(np.arange(3), np.arange(3))
 _UPPER_COL = np.maximum.outer(np.arange(3), np.arange(3))
 
 
-class _SpatialInertiaSolver:
-    """Solves ``H_b x = f`` for batches of spatial inertias, in closed form.
+def _inverse_spatial_inertia(h_b: np.ndarray) -> np.ndarray:
+    """Inverses of rigid-body spatial inertias, in closed form, shape (N, 6, 6).
 
-    ``H_b`` (base_link axes, about its origin) is a rigid body's spatial inertia
-    ``[[m I, -m [c]x], [m [c]x, I_C - m [c]x [c]x]]`` (mass m, CoM c, rotational inertia I_C
-    about the CoM), so ``omega = I_C^-1 (n - c x f_lin)``, ``v = f_lin / m + c x omega``.
-    Only the upper triangle of ``H_b`` is read.
+    ``H_b`` (base_link axes, about its origin) is the whole system's spatial inertia
+    ``[[m 1, -m C], [m C, I_C - m C C]]`` with ``C = [c]x`` (mass m, CoM c, rotational inertia
+    I_C about the CoM), whose inverse is ``[[1/m - C K C, C K], [-K C, K]]`` with ``K = I_C^-1``
+    (``omega = K (n - c x f)``, ``v = f / m + c x omega``). Only the upper triangle of
+    ``H_b`` is read; ``K`` comes from the adjugate of the symmetric ``I_C`` (cheaper than
+    LAPACK on stacks of 3x3 matrices).
 
     Args:
-        h_b: shape (N, 6, 6).
+        h_b: the base block of the CRBA, shape (N, 6, 6).
     """
+    mass = h_b[:, 0, 0]
+    skew = -h_b[:, 0:3, 3:6] / mass[:, None, None]  # C = [c]x
+    i_c = h_b[:, 3 + _UPPER_ROW, 3 + _UPPER_COL] + mass[:, None, None] * skew @ skew
+    adjugate = np.stack(
+        [np.cross(i_c[:, 1], i_c[:, 2]), np.cross(i_c[:, 2], i_c[:, 0]), np.cross(i_c[:, 0], i_c[:, 1])], 1
+    )
+    k = adjugate / np.einsum("ni,ni->n", i_c[:, 0], adjugate[:, 0])[:, None, None]
+    skew_k = skew @ k
+    out = np.empty((len(h_b), BASE_NV, BASE_NV))
+    out[:, :3, :3] = -skew_k @ skew
+    out[:, :3, :3] += np.eye(3) / mass[:, None, None]
+    out[:, :3, 3:] = skew_k
+    out[:, 3:, :3] = np.swapaxes(skew_k, 1, 2)  # -K C = (C K)^T: K symmetric, C skew
+    out[:, 3:, 3:] = k
+    return out
 
-    def __init__(self, h_b: np.ndarray):
-        self.mass = h_b[:, 0, 0]
-        skew = -h_b[:, 0:3, 3:6] / self.mass[:, None, None]  # [c]x
-        self.com = np.stack([skew[:, 2, 1], skew[:, 0, 2], skew[:, 1, 0]], axis=1)
-        i_o = h_b[:, 3 + _UPPER_ROW, 3 + _UPPER_COL]  # symmetric, from the upper triangle
-        i_c = i_o + self.mass[:, None, None] * skew @ skew
-        # inverse of the symmetric I_C by its adjugate (rows a0, a1, a2): cheaper than LAPACK
-        adjugate = np.stack(
-            [np.cross(i_c[:, 1], i_c[:, 2]), np.cross(i_c[:, 2], i_c[:, 0]), np.cross(i_c[:, 0], i_c[:, 1])], 1
-        )
-        det = np.einsum("ni,ni->n", i_c[:, 0], adjugate[:, 0])
-        self.i_c_inv = adjugate / det[:, None, None]
 
-    def __call__(self, f: np.ndarray) -> np.ndarray:
-        """``x`` (N, 6) for ``f`` (N, 6): force [N] then moment [N m], base_link axes."""
-        lin = f[:, :3]
-        omega = np.matmul(self.i_c_inv, (f[:, 3:] - np.cross(self.com, lin))[:, :, None])[:, :, 0]
-        return np.concatenate([lin / self.mass[:, None] + np.cross(self.com, omega), omega], axis=1)
+def _reduced_inertia(mass: np.ndarray, solved: np.ndarray) -> np.ndarray:
+    """``H* = H_mm - H_bm^T S`` (N, n, n) from CRBA matrices (N, nv, nv; upper triangles) and ``S = H_b^-1 H_bm``."""
+    h_mm = mass[:, BASE_NV:, BASE_NV:]
+    h_mm = np.triu(h_mm) + np.swapaxes(np.triu(h_mm, 1), 1, 2)  # CRBA fills the upper triangle
+    return h_mm - np.swapaxes(mass[:, :BASE_NV, BASE_NV:], 1, 2) @ solved
 
 
 @dataclass(frozen=True)
@@ -119,26 +124,62 @@ class ReducedInverseDynamics:
     def _solve_chunk(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, with_inertia: bool = False
     ) -> tuple[np.ndarray, ...]:
-        """``(tau, v_b, a_b)``, and with ``with_inertia`` the generalized inertia matrices H* (N, n, n)."""
-        n_states, nv = q.shape[0], self.robot.model.nv
-        q_full = full_configuration(self.robot, q)
-        model, data, crba = self.robot.model, self._data, pin.crba
-        mass = np.concatenate([crba(model, data, qf) for qf in list(q_full)]).reshape(n_states, nv, nv)
-        solve_base = _SpatialInertiaSolver(mass[:, :BASE_NV, :BASE_NV])
-        h_bm = mass[:, :BASE_NV, BASE_NV:]
-        v_b = -solve_base(np.matmul(h_bm, qd[:, :, None])[:, :, 0])
+        """``(tau, v_b, a_b)``, and with ``with_inertia`` the generalized inertia matrices H* (N, n, n).
+
+        With ``S = H_b^-1 H_bm`` (N, 6, n): ``v_b = -S qd``, ``a_b = -H_b^-1 f_b``,
+        ``tau = f_m - S^T f_b`` (``H_b`` is symmetric) and ``H* = H_mm - H_bm^T S``.
+        """
+        q_full, mass, h_b_inv, solved = self._blocks(q)
+        n_states, nv = mass.shape[:2]
+        v_b = -np.einsum("nij,nj->ni", solved, qd)
         v_full = np.ascontiguousarray(np.concatenate([v_b, qd], axis=1).T)
-        a_full = np.ascontiguousarray(np.concatenate([np.zeros((n_states, BASE_NV)), qdd], axis=1).T)
+        a_full = np.zeros((nv, n_states))
+        a_full[BASE_NV:] = qdd.T
         forces = np.empty((nv, n_states))
         pin.rneaInParallel(self.jobs, self.pool, np.ascontiguousarray(q_full.T), v_full, a_full, forces)
-        a_b = -solve_base(forces[:BASE_NV].T)
-        tau = forces[BASE_NV:].T + np.matmul(a_b[:, None, :], h_bm)[:, 0, :]
+        f_b = forces[:BASE_NV].T
+        tau = forces[BASE_NV:].T - np.einsum("nij,ni->nj", solved, f_b)
+        a_b = -np.einsum("nij,nj->ni", h_b_inv, f_b)
         if not with_inertia:
             return tau, v_b, a_b
-        h_mm = mass[:, BASE_NV:, BASE_NV:]
-        h_mm = np.triu(h_mm) + np.swapaxes(np.triu(h_mm, 1), 1, 2)  # CRBA fills the upper triangle
-        solved = np.stack([solve_base(h_bm[:, :, j]) for j in range(h_bm.shape[2])], axis=2)  # H_b^-1 H_bm
-        return tau, v_b, a_b, h_mm - np.matmul(np.swapaxes(h_bm, 1, 2), solved)
+        return tau, v_b, a_b, _reduced_inertia(mass, solved)
+
+    def _blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), ``H_b^-1``, ``H_b^-1 H_bm``."""
+        q_full = full_configuration(self.robot, q)
+        model, data, crba = self.robot.model, self._data, pin.crba
+        mass = np.empty((len(q_full), model.nv, model.nv))
+        for i, qf in enumerate(q_full):
+            mass[i] = crba(model, data, qf)
+        h_b_inv = _inverse_spatial_inertia(mass[:, :BASE_NV, :BASE_NV])
+        return q_full, mass, h_b_inv, h_b_inv @ mass[:, :BASE_NV, BASE_NV:]
+
+    def base_motion(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The base's twist at zero momentum and the system's CoM, both in base_link axes, for N states.
+
+        Args:
+            q: arm joint positions [rad or m], shape (N, n).
+            qd: joint rates [rad/s or m/s], shape (N, n).
+
+        Returns:
+            ``twist``: velocity [m/s] of the base_link origin and angular velocity [rad/s],
+            base_link axes, shape (N, 6) (``-H_b^-1 H_bm qd``); ``com``: the system's centre of
+            mass [m] in the base_link frame, shape (N, 3) (read from ``H_b``).
+        """
+        q, qd = np.atleast_2d(np.asarray(q, dtype=float)), np.atleast_2d(np.asarray(qd, dtype=float))
+        twists, coms = [np.zeros((0, BASE_NV))], [np.zeros((0, 3))]
+        for i in range(0, len(q), CHUNK):
+            _, mass, _, solved = self._blocks(q[i : i + CHUNK])
+            twists.append(-np.einsum("nij,nj->ni", solved, qd[i : i + CHUNK]))
+            skew = -mass[:, 0:3, 3:6] / mass[:, :1, :1]  # [c]x
+            coms.append(np.stack([skew[:, 2, 1], skew[:, 0, 2], skew[:, 1, 0]], axis=1))
+        return np.concatenate(twists), np.concatenate(coms)
+
+    def generalized_inertias(self, q: np.ndarray) -> np.ndarray:
+        """Generalized inertia matrices ``H*(q)`` [SI] of N configurations (N, n) [rad or m], shape (N, n, n)."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        parts = [_reduced_inertia(*self._blocks(q[i : i + CHUNK])[1::2]) for i in range(0, len(q), CHUNK)]
+        return np.concatenate(parts) if parts else np.zeros((0, self.robot.n, self.robot.n))
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Joint torques [N m or N], shape (N, n), for states of shape (N, n)."""

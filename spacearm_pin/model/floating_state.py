@@ -173,6 +173,28 @@ def configuration_rate(robot: FloatingRobot, q_full: np.ndarray, v_full: np.ndar
     return out
 
 
+def quaternion_rate(quat: tuple[float, ...], omega_local: tuple[float, ...]) -> list[float]:
+    """Time derivative of an attitude quaternion: ``1/2 quat * (omega_local, 0)`` (Hamilton product).
+
+    Plain floats: numpy's per-call overhead would dominate on 4-vectors.
+
+    Args:
+        quat: ``(qx, qy, qz, qw)``, scalar last (body-to-inertial rotation).
+        omega_local: angular velocity [rad/s] in the body's own axes, 3 floats.
+
+    Returns:
+        ``d quat / dt`` [1/s], 4 floats.
+    """
+    x, y, z, w = quat
+    ox, oy, oz = omega_local
+    return [
+        0.5 * (w * ox + y * oz - z * oy),
+        0.5 * (w * oy + z * ox - x * oz),
+        0.5 * (w * oz + x * oy - y * ox),
+        -0.5 * (x * ox + y * oy + z * oz),
+    ]
+
+
 def _configuration_rate(robot: FloatingRobot, q_full: np.ndarray, v_full: np.ndarray, out: np.ndarray) -> float:
     """Write ``dq_full/dt`` into ``out[:nq]``; return 1 / |quat|.
 
@@ -187,10 +209,7 @@ def _configuration_rate(robot: FloatingRobot, q_full: np.ndarray, v_full: np.nda
         vx + uw * tx + uy * tz - uz * ty,  # R v = v + w t + u x t
         vy + uw * ty + uz * tx - ux * tz,
         vz + uw * tz + ux * ty - uy * tx,
-        0.5 * (w * ox + y * oz - z * oy),
-        0.5 * (w * oy + z * ox - x * oz),
-        0.5 * (w * oz + x * oy - y * ox),
-        -0.5 * (x * ox + y * oy + z * oz),
+        *quaternion_rate((x, y, z, w), (ox, oy, oz)),
     ]
     lay = robot.layout
     if lay.plain_slices is not None:

@@ -28,7 +28,15 @@ from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..finite import MAX_ROWS, check_size
 from ..model.floating import BASE_NQ, BASE_NV, FloatingRobot
 from ..model.floating_dynamics import momentum, system_com, zero_momentum_velocity
-from ..model.floating_state import IDENTITY_POSE, full_configuration, split_state, state_derivative
+from ..model.floating_state import (
+    IDENTITY_POSE,
+    full_configuration,
+    quaternion_matrix,
+    quaternion_rate,
+    split_state,
+    state_derivative,
+    twist_local_to_world,
+)
 
 #: The base columns of the tables.
 BASE_COLUMNS = [
@@ -225,12 +233,8 @@ def simulate_floating(
 
 
 def attitude_rate(quat: np.ndarray, omega_local: np.ndarray) -> np.ndarray:
-    """``d quat / dt = 1/2 quat * (omega_local, 0)`` (Hamilton product, scalar last)."""
-    x, y, z, w = quat
-    ox, oy, oz = omega_local
-    return 0.5 * np.array(
-        [w * ox + y * oz - z * oy, w * oy + z * ox - x * oz, w * oz + x * oy - y * ox, -x * ox - y * oy - z * oz]
-    )
+    """``d quat / dt`` (4,) of an attitude quaternion (normalised first) turning at ``omega_local`` [rad/s]."""
+    return np.array(quaternion_rate((quat / np.linalg.norm(quat)).tolist(), omega_local.tolist()))
 
 
 class BaseReaction:
@@ -240,6 +244,9 @@ class BaseReaction:
         robot: the floating robot.
         joint_motion: ``f(t (M,)) -> (q (M, n), qd (M, n))``, the joint trajectory at any times.
         frame: the followed frame (default the robot's tool frame).
+        dynamics: the reduced dynamics to use (a
+            :class:`~spacearm_pin.model.floating_inverse.ReducedInverseDynamics` of ``robot``;
+            default a new one).
     """
 
     def __init__(
@@ -247,19 +254,81 @@ class BaseReaction:
         robot: FloatingRobot,
         joint_motion: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
         frame: str | None = None,
+        dynamics=None,
     ):
+        from ..model.floating_inverse import ReducedInverseDynamics
+
         self.robot = robot
         self.joint_motion = joint_motion
         self.frame = frame
+        self.dynamics = ReducedInverseDynamics(robot) if dynamics is None else dynamics
         self.quat = IDENTITY_POSE[3:7].copy()
         self.t: float | None = None
         self.com0: np.ndarray | None = None
         self.max_momentum = 0.0
         self.evaluations = 0
 
-    def _local_twist(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Base twist in base_link axes at zero momentum (independent of the base pose)."""
-        return zero_momentum_velocity(self.robot, q, qd)[:BASE_NV]
+    def _omega_local(self, t: float) -> np.ndarray:
+        """The base's angular velocity [rad/s] in base_link axes at time ``t`` [s] of the joint motion."""
+        q, qd = self.joint_motion(np.array([t]))
+        robot = self.robot
+        mass = pin.crba(robot.model, robot.data, full_configuration(robot, q[0]))
+        h_b = np.triu(mass[:BASE_NV, :BASE_NV]) + np.triu(mass[:BASE_NV, :BASE_NV], 1).T
+        return np.linalg.solve(h_b, -mass[:BASE_NV, BASE_NV:] @ qd[0])[3:]
+
+    def _attitudes(self, t: np.ndarray) -> np.ndarray:
+        """Unit attitude quaternions (N, 4) at the rows ``t`` [s], integrated on from the last block."""
+        from scipy.integrate import solve_ivp
+
+        quats = np.empty((len(t), 4))
+        start = 0
+        if self.t is None:
+            self.t = float(t[0])
+            quats[0] = self.quat
+            start = 1
+        if start < len(t):
+
+            def rhs(time, quat):
+                self.evaluations += 1
+                check_evaluations(self.evaluations, time, "the satellite's attitude integration")
+                return attitude_rate(quat, self._omega_local(time))
+
+            sol = solve_ivp(
+                rhs, (self.t, float(t[-1])), self.quat, t_eval=t[start:], rtol=ATTITUDE_RTOL, atol=ATTITUDE_ATOL
+            )
+            if sol.status == -1:
+                raise SpacearmRuntimeError(f"the base attitude integration failed: {sol.message}")
+            quats[start:] = sol.y.T
+            self.quat, self.t = sol.y[:, -1].copy(), float(t[-1])
+        return quats / np.linalg.norm(quats, axis=1, keepdims=True)
+
+    def advance_with_speed(self, t: np.ndarray, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`advance`, and the followed frame's speed [m/s] in the inertial frame, shape (N,)."""
+        robot = self.robot
+        model, data, fid = robot.model, robot.data, robot.frame_id(self.frame)
+        quats = self._attitudes(t)
+        twist_local, com_local = self.dynamics.base_motion(q, qd)
+        rotations = quaternion_matrix(quats)
+        com_turned = np.einsum("nij,nj->ni", rotations, com_local)  # with the base_link origin at the inertial origin
+        if self.com0 is None:
+            self.com0 = com_turned[0].copy()
+        poses = np.concatenate([self.com0 - com_turned, quats], axis=1)  # the system's CoM does not move
+        rows = np.empty((len(t), 16))
+        rows[:, :BASE_NQ] = poses
+        rows[:, BASE_NQ : BASE_NQ + BASE_NV] = twist_local_to_world(poses, twist_local)
+        q_full = full_configuration(robot, q, poses)
+        v_full = np.concatenate([twist_local, qd], axis=1)
+        velocities, momenta = np.empty((len(t), 3)), np.empty((len(t), 6))
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for i in range(len(t)):
+            # Pinocchio's centroidal momentum: an independent check that the reaction keeps it at zero
+            momenta[i] = pin.computeCentroidalMomentum(model, data, q_full[i], v_full[i]).vector
+            pin.updateFramePlacement(model, data, fid)  # computeCentroidalMomentum ran the kinematics
+            rows[i, 13:16] = data.oMf[fid].translation
+            velocities[i] = pin.getFrameVelocity(model, data, fid, world).linear
+        self.max_momentum = max(self.max_momentum, float(np.max(np.abs(momenta))))
+        speeds = np.linalg.norm(velocities, axis=1)
+        return rows, speeds
 
     def advance(self, t: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Base pose (N, 7) and inertial twist (N, 6), and the frame's inertial position (N, 3), at rows ``t``.
@@ -272,50 +341,7 @@ class BaseReaction:
         Returns:
             Rows of :data:`BASE_COLUMNS` then ``x,y,z``, shape (N, 16).
         """
-        from scipy.integrate import solve_ivp
-
-        robot = self.robot
-        quats = np.empty((len(t), 4))
-        start = 0
-        if self.t is None:
-            self.t = float(t[0])
-            quats[0] = self.quat
-            start = 1
-        if start < len(t):
-
-            def rhs(time, quat):
-                self.evaluations += 1
-                check_evaluations(self.evaluations, time, "the satellite's attitude integration")
-                qq, rates = self.joint_motion(np.array([time]))
-                omega = self._local_twist(qq[0], rates[0])[3:]
-                return attitude_rate(quat / np.linalg.norm(quat), omega)
-
-            sol = solve_ivp(
-                rhs, (self.t, float(t[-1])), self.quat, t_eval=t[start:], rtol=ATTITUDE_RTOL, atol=ATTITUDE_ATOL
-            )
-            if sol.status == -1:
-                raise SpacearmRuntimeError(f"the base attitude integration failed: {sol.message}")
-            quats[start:] = sol.y.T
-            self.quat, self.t = sol.y[:, -1].copy(), float(t[-1])
-        quats /= np.linalg.norm(quats, axis=1, keepdims=True)
-        rows = np.empty((len(t), 16))
-        fid = robot.frame_id(self.frame)
-        for i in range(len(t)):
-            pose = np.concatenate([np.zeros(3), quats[i]])
-            q_local = full_configuration(robot, q[i], pose)
-            com_rel = system_com(robot, q_local)  # with the base_link origin at the inertial origin
-            if self.com0 is None:
-                self.com0 = com_rel.copy()
-            pose[:3] = self.com0 - com_rel  # the system's CoM does not move
-            q_full = full_configuration(robot, q[i], pose)
-            v_local = np.concatenate([self._local_twist(q[i], qd[i]), qd[i]])
-            state = split_state(robot, q_full, v_local)
-            pin.framesForwardKinematics(robot.model, robot.data, q_full)
-            rows[i, :BASE_NQ] = pose
-            rows[i, BASE_NQ : BASE_NQ + BASE_NV] = state.base_twist
-            rows[i, 13:16] = robot.data.oMf[fid].translation
-            self.max_momentum = max(self.max_momentum, float(np.max(np.abs(momentum(robot, q_full, v_local)))))
-        return rows
+        return self.advance_with_speed(t, q, qd)[0]
 
 
 class FloatingProfile:
@@ -347,7 +373,7 @@ class FloatingProfile:
         self.robot = robot
         self.frame = frame
         self.dynamics = ReducedInverseDynamics(robot, jobs)
-        self.reaction = BaseReaction(robot, joint_motion, frame)
+        self.reaction = BaseReaction(robot, joint_motion, frame, self.dynamics)
         self.max_rotation = 0.0
         self.at_waypoints: list[np.ndarray] = []
 
@@ -357,16 +383,6 @@ class FloatingProfile:
 
     def rows(self, t: np.ndarray, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The base columns (N, 13), the frame's inertial position (N, 3) and speed [m/s] (N,) at rows ``t``."""
-        table = self.reaction.advance(t, q, qd)
-        robot, fid = self.robot, self.robot.frame_id(self.frame)
-        speeds = np.empty(len(t))
-        for i in range(len(t)):
-            q_full = full_configuration(robot, q[i], table[i, :BASE_NQ])
-            v_local = np.concatenate([self.reaction._local_twist(q[i], qd[i]), qd[i]])
-            pin.forwardKinematics(robot.model, robot.data, q_full, v_local)
-            pin.updateFramePlacement(robot.model, robot.data, fid)
-            speeds[i] = np.linalg.norm(
-                pin.getFrameVelocity(robot.model, robot.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear
-            )
+        table, speeds = self.reaction.advance_with_speed(t, q, qd)
         self.max_rotation = max(self.max_rotation, float(np.max(rotation_angle(table[:, 3:7]))))
         return table[:, :13], table[:, 13:16], speeds

@@ -89,7 +89,7 @@ class InertialTracking:
         target = v_line[0] + TRACK_GAIN * (p_line[0] - x)
         qd = jac.T @ np.linalg.solve(jac @ jac.T + TRACK_DAMPING**2 * np.eye(3), target)
         omega = zero_momentum_velocity(self.robot, q, qd)[3:BASE_NV]
-        return qd, attitude_rate(quat / np.linalg.norm(quat), omega)
+        return qd, attitude_rate(quat, omega)
 
     def _derivative(self, t: float, y: np.ndarray) -> np.ndarray:
         self.evaluations += 1

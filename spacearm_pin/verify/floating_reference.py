@@ -18,7 +18,6 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.floating import FloatingRobot
-from ..model.floating_dynamics import generalized_inertia
 from ..model.floating_inverse import ReducedInverseDynamics
 
 #: Step [rad or m] of the central differences of ``H*``.
@@ -61,7 +60,7 @@ class FloatingReference:
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Generalized inertia matrices ``H*(q)`` [SI], shape (N, n, n)."""
-        return np.array([generalized_inertia(self.robot, qq) for qq in np.atleast_2d(q)])
+        return self.dynamics.generalized_inertias(q)
 
     def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """``c*(q, qd)`` [SI], shape (N, n)."""
@@ -79,24 +78,19 @@ class FloatingReference:
     def coriolis_matrix(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Christoffel matrix ``C*(q, qd)`` of ``H*`` [SI], shape (N, n, n); ``C* qd = c*``."""
         q, qd = np.atleast_2d(q), np.atleast_2d(qd)
-        n = q.shape[1]
-        h = INERTIA_DIFF_STEP
-        out = np.empty((len(q), n, n))
-        for s, (qq, rate) in enumerate(zip(q, qd, strict=True)):
-            derivative = np.empty((n, n, n))  # derivative[k] = dH*/dq_k
-            for k in range(n):
-                step = np.zeros(n)
-                step[k] = h
-                inertia = [generalized_inertia(self.robot, qq + m * step) for m in (1, -1, 2, -2)]
-                d1 = (inertia[0] - inertia[1]) / (2 * h)
-                d2 = (inertia[2] - inertia[3]) / (4 * h)
-                derivative[k] = (4 * d1 - d2) / 3
-            # C_ij = sum_k 1/2 (dH_ij/dq_k + dH_ik/dq_j - dH_jk/dq_i) qd_k
-            dk = np.einsum("kij,k->ij", derivative, rate)
-            dj = np.einsum("jik,k->ij", derivative, rate)
-            di = np.einsum("ijk,k->ij", derivative, rate)
-            out[s] = 0.5 * (dk + dj - di)
-        return out
+        n_states, n = q.shape
+        # H* at q +- h e_k and q +- 2h e_k for every state and joint, in one batch: (N, n, 4, n, n)
+        offsets = np.array([1.0, -1.0, 2.0, -2.0])[None, :, None] * INERTIA_DIFF_STEP * np.eye(n)[:, None, :]
+        shifted = q[:, None, None, :] + offsets[None]
+        inertia = self.dynamics.generalized_inertias(shifted.reshape(-1, n)).reshape(n_states, n, 4, n, n)
+        d1 = (inertia[:, :, 0] - inertia[:, :, 1]) / (2 * INERTIA_DIFF_STEP)
+        d2 = (inertia[:, :, 2] - inertia[:, :, 3]) / (4 * INERTIA_DIFF_STEP)
+        derivative = (4 * d1 - d2) / 3  # derivative[s, k] = dH*/dq_k, Richardson-extrapolated
+        # C_ij = sum_k 1/2 (dH_ij/dq_k + dH_ik/dq_j - dH_jk/dq_i) qd_k
+        dk = np.einsum("skij,sk->sij", derivative, qd)
+        dj = np.einsum("sjik,sk->sij", derivative, qd)
+        di = np.einsum("sijk,sk->sij", derivative, qd)
+        return 0.5 * (dk + dj - di)
 
 
 #: Names under which a user's module gives its generalized Jacobian ``J*(q)``.
