@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from .constants import DEFAULT_ATOL, DEFAULT_RTOL, SIM_ATOL, SIM_RTOL
+from .constants import DEFAULT_ATOL, DEFAULT_RTOL, FLOATING_ATOL, FLOATING_RTOL, SIM_ATOL, SIM_RTOL
 from .exceptions import SpacearmError
 
 
@@ -346,7 +346,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     with quiet_floating_point():
         result = simulate(
-            robot.model, torque, q0=q0, v0=v0, duration=args.duration, dt=args.dt, rtol=args.rtol, atol=args.atol,
+            robot.model, torque, q0=q0, v0=v0, duration=args.duration, dt=args.dt,
+            rtol=SIM_RTOL if args.rtol is None else args.rtol, atol=SIM_ATOL if args.atol is None else args.atol,
             stop_at_limits=args.stop_at_limits, hand_model=hand,
         )  # fmt: skip
         columns, table = result.table()
@@ -378,13 +379,15 @@ def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0) -> int:
     """``simulate --base floating``: ABA with the free-flyer; the base's pose and twist in the table."""
     from .finite import check_finite, quiet_floating_point
     from .motion.floating_motion import BASE_COLUMNS, simulate_floating
+    from .motion.simulate import format_events
 
-    if args.model != "aba" or args.stop_at_limits:
-        raise UsageError("--base floating simulates with Pinocchio's ABA: leave out --model and --stop-at-limits")
+    if args.model != "aba":
+        raise UsageError("--base floating simulates with Pinocchio's ABA: leave out --model")
     with quiet_floating_point():
         motion = simulate_floating(
-            robot, torque, q0=q0, v0=v0, duration=args.duration, dt=args.dt,
-            rtol=min(args.rtol, 1e-10), atol=min(args.atol, 1e-12),
+            robot, torque, q0=q0, v0=v0, duration=args.duration, dt=args.dt, stop_at_limits=args.stop_at_limits,
+            rtol=FLOATING_RTOL if args.rtol is None else args.rtol,
+            atol=FLOATING_ATOL if args.atol is None else args.atol,
         )  # fmt: skip
         nv = robot.n
         columns = ["t", *(f"{p}{j + 1}" for p in ("q", "dq", "tau") for j in range(nv)), *BASE_COLUMNS, "x", "y", "z"]
@@ -414,7 +417,7 @@ def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0) -> int:
             f"satellite: largest rotation {summary['max_base_rotation_rad']:.4g} rad, largest displacement "
             f"{summary['max_base_displacement_m']:.4g} m\n"
             f"momentum drift {summary['momentum_drift_relative']:.3g} (relative), centre of mass drift "
-            f"{summary['com_drift_m']:.3g} m"
+            f"{summary['com_drift_m']:.3g} m" + "".join(f"\n{line}" for line in format_events(summary["events"]))
         )
     return 0
 
@@ -794,8 +797,16 @@ def build_parser() -> argparse.ArgumentParser:
     _add_base_options(sim)
     sim.add_argument("--duration", type=_positive_float, default=5.0, help="[s] (default 5)")
     sim.add_argument("--dt", type=_positive_float, default=0.1, help="output step [s] (default 0.1)")
-    sim.add_argument("--rtol", type=_positive_float, default=SIM_RTOL, help=f"solve_ivp rtol (default {SIM_RTOL:g})")
-    sim.add_argument("--atol", type=_positive_float, default=SIM_ATOL, help=f"solve_ivp atol (default {SIM_ATOL:g})")
+    sim.add_argument(
+        "--rtol",
+        type=_positive_float,
+        help=f"solve_ivp rtol (default {SIM_RTOL:g}; {FLOATING_RTOL:g} with --base floating)",
+    )
+    sim.add_argument(
+        "--atol",
+        type=_positive_float,
+        help=f"solve_ivp atol (default {SIM_ATOL:g}; {FLOATING_ATOL:g} with --base floating)",
+    )
     sim.add_argument("--stop-at-limits", action="store_true", help="stop when a joint leaves its range")
     sim.add_argument("--model", choices=["aba", "closed-form", "paper"], default="aba", help="dynamics (default aba)")
     _add_urdf_options(sim)

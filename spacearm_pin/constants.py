@@ -6,6 +6,8 @@ DEFAULT_RTOL = 1e-8
 DEFAULT_ATOL = 1e-9
 #: Default relative and absolute tolerances of the simulations' ``solve_ivp``.
 SIM_RTOL, SIM_ATOL = 1e-9, 1e-11
+#: Default tolerances of the floating-base simulation (tighter: the momentum must stay at zero to 1e-9).
+FLOATING_RTOL, FLOATING_ATOL = 1e-10, 1e-12
 
 
 def max_jobs() -> int:

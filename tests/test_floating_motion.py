@@ -133,3 +133,42 @@ def test_floating_work_is_bounded_and_out_of_range_tracking_refused(tmp_path, ca
     assert main(["torques", str(waypoints), "--base", "floating", "--track", "inertial"]) == 2
     err = capsys.readouterr().err
     assert "out of its range" in err and err.count("\n") == 1
+
+
+def test_floating_simulation_reports_and_stops_at_joint_range_events(tmp_path, capsys):
+    """Joint 1 is driven past +90 deg: the event time lies where the table's q1 crosses the limit."""
+    out = tmp_path / "s.csv"
+    argv = ["simulate", "--torque", "300,100,50", "--duration", "3", "--dt", "0.01", "--base", "floating"]
+    assert main([*argv, "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    table = np.genfromtxt(out, delimiter=",", names=True)
+    limit = np.pi / 2  # the URDF's range of joint 1 (independent of the code: urdf/spacearm.urdf says +-90 deg)
+    crossing = int(np.argmax(table["q1"] > limit))
+    first = summary["events"][0]
+    assert first["joint"] == 1 and first["bound"] == "upper" and abs(first["limit_rad"] - limit) < 1e-12
+    assert table["t"][crossing - 1] <= first["t_s"] <= table["t"][crossing], (first, crossing)
+    assert not summary["stopped_at_limit"] and summary["t_end_s"] == 3.0
+    assert main([*argv, "--stop-at-limits", "--json"]) == 0
+    stopped = json.loads(capsys.readouterr().out)
+    assert stopped["stopped_at_limit"] and abs(stopped["t_end_s"] - first["t_s"]) < 1e-9
+    assert abs(stopped["q_final_rad"][0] - limit) < 1e-6
+
+
+def test_floating_simulation_takes_the_user_tolerances(capsys):
+    """--rtol and --atol are the user's (not clamped to the defaults); below MIN_RTOL is refused."""
+    argv = ["simulate", "--torque", "10,2,0.5", "--duration", "2", "--base", "floating", "--json"]
+    results = []
+    for tolerances in ([], ["--rtol", "1e-5", "--atol", "1e-7"]):
+        assert main([*argv, *tolerances]) == 0
+        results.append(json.loads(capsys.readouterr().out))
+    assert results[0]["momentum_drift_relative"] < MOMENTUM_RTOL
+    assert results[1]["momentum_drift_relative"] > 10 * results[0]["momentum_drift_relative"]
+    assert main([*argv, "--rtol", "1e-20"]) == 2
+    err = capsys.readouterr().err
+    assert "MIN_RTOL" in err and err.count("\n") == 1
+
+
+def test_momentum_drift_of_an_arm_at_rest_is_not_rounding_over_rounding(floating_arm):
+    for torque in (0.0, 1e-300):
+        still = simulate_floating(floating_arm, np.array([torque, 0.0, 0.0]), duration=1.0, dt=0.5)
+        assert still.momentum_drift < MOMENTUM_RTOL, (torque, still.momentum_drift)

@@ -44,7 +44,8 @@ def test_joint1_alone_accelerates_uniformly_and_reaches_its_limit_on_time(robot)
     assert [(e.joint, e.bound) for e in res.events] == [(1, "upper")]
     assert res.events[0].t == pytest.approx(t_limit, rel=1e-6)
     stopped = simulate(robot.model, np.array([tau, 0, 0]), duration=t_limit + 1.0, dt=0.1, stop_at_limits=True)
-    assert stopped.stopped and stopped.t[-1] <= t_limit + 1e-9
+    assert stopped.stopped and stopped.t[-1] == pytest.approx(t_limit, rel=1e-6)  # the last row is the stop
+    assert stopped.q[-1, 0] == pytest.approx(np.pi / 2, abs=1e-9) and np.all(np.diff(stopped.t) > 0)
 
 
 def test_hand_model_closed_form_matches_aba(robot):

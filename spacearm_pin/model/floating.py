@@ -182,6 +182,23 @@ class FloatingRobot:
         """Names of the arm joints, in Pinocchio's order (root joint excluded)."""
         return list(self.model.names)[2:]
 
+    def joint_ranges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The arm joints' ranges and where their positions sit in ``q_full``.
+
+        Returns:
+            ``lower`` and ``upper`` [rad or m], shape (n,) (``-inf``/``inf`` for continuous
+            joints), and each joint's ``q_full`` index, shape (n,) (``-1`` for a continuous
+            joint, whose angle is a (cos, sin) pair).
+        """
+        model = self.model
+        lower, upper, index = np.full(self.n, -np.inf), np.full(self.n, np.inf), np.full(self.n, -1)
+        for joint in list(model.joints)[2:]:
+            if joint.nq == 1:
+                k = joint.idx_v - BASE_NV
+                lower[k], upper[k] = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+                index[k] = joint.idx_q
+        return lower, upper, index
+
     def frame_id(self, frame: str | None = None) -> int:
         """Index of a frame (default :attr:`tool_frame`) in ``model.frames``.
 

@@ -18,12 +18,13 @@ frame, then ``x,y,z`` (the followed frame [m] in the inertial frame).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from ..constants import FLOATING_ATOL, FLOATING_RTOL
 from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..finite import MAX_ROWS, check_size
 from ..model.floating import BASE_NQ, BASE_NV, FloatingRobot
@@ -37,6 +38,7 @@ from ..model.floating_state import (
     state_derivative,
     twist_local_to_world,
 )
+from .simulate import RangeEvent, event_dicts
 
 #: The base columns of the tables.
 BASE_COLUMNS = [
@@ -45,8 +47,8 @@ BASE_COLUMNS = [
 ]  # fmt: skip
 #: Tolerances of the attitude integration of :func:`base_reaction` (``solve_ivp``, RK45).
 ATTITUDE_RTOL, ATTITUDE_ATOL = 1e-10, 1e-12
-#: Tolerances of :func:`simulate_floating` (``solve_ivp``, RK45) by default.
-FLOATING_RTOL, FLOATING_ATOL = 1e-10, 1e-12
+#: Floor [kg m/s, kg m^2/s] of the momentum scale the drift is relative to.
+MOMENTUM_FLOOR = 1e-9
 
 
 def check_evaluations(count: int, t: float, what: str) -> None:
@@ -94,9 +96,11 @@ class FloatingMotion:
             frame, (N, 6).
         p_frame: the followed frame's origin [m] in the inertial frame, (N, 3).
         momentum_drift: largest |[P, L]| [kg m/s, kg m^2/s] over the rows, relative to the
-            largest momentum the arm's own motion carries (see :meth:`drifts`).
+            largest momentum the arm's own motion carries, at least :data:`MOMENTUM_FLOOR`.
         com_drift: largest displacement [m] of the system's centre of mass from its start.
         frame: the followed frame's name.
+        events: joint-range events, in time order.
+        stopped: True when stopped at the first range event.
     """
 
     t: np.ndarray
@@ -109,6 +113,8 @@ class FloatingMotion:
     momentum_drift: float
     com_drift: float
     frame: str
+    events: list[RangeEvent] = field(default_factory=list)
+    stopped: bool = False
 
     def base_table(self) -> np.ndarray:
         """Rows of :data:`BASE_COLUMNS` then ``x,y,z``, shape (N, 16)."""
@@ -125,11 +131,18 @@ class FloatingMotion:
             "final_base_pose": self.base_pose[-1].tolist(),
             "momentum_drift_relative": self.momentum_drift,
             "com_drift_m": self.com_drift,
+            "events": event_dicts(self.events),
+            "stopped_at_limit": self.stopped,
         }
 
 
 def _drifts(robot: FloatingRobot, q_full: np.ndarray, v_full: np.ndarray) -> tuple[float, float]:
-    """Largest momentum relative to the arm's own momentum scale, and the CoM's largest move [m]."""
+    """Largest momentum relative to the arm's own momentum scale, and the CoM's largest move [m].
+
+    The scale is the largest momentum the joints alone carry, floored at :data:`MOMENTUM_FLOOR`:
+    an arm that barely moves has rounding for both its momentum and the drift, whose ratio
+    would mean nothing.
+    """
     moms, coms, scale = [], [], 0.0
     for qf, vf in zip(q_full, v_full, strict=True):
         moms.append(momentum(robot, qf, vf, about="com"))
@@ -139,7 +152,7 @@ def _drifts(robot: FloatingRobot, q_full: np.ndarray, v_full: np.ndarray) -> tup
         scale = max(scale, float(np.max(np.abs(momentum(robot, qf, arm_only, about="com")))))
     drift = float(np.max(np.abs(moms)))
     coms_arr = np.array(coms)
-    return drift / max(scale, 1e-300), float(np.max(np.linalg.norm(coms_arr - coms_arr[0], axis=1)))
+    return drift / max(scale, MOMENTUM_FLOOR), float(np.max(np.linalg.norm(coms_arr - coms_arr[0], axis=1)))
 
 
 def simulate_floating(
@@ -153,6 +166,7 @@ def simulate_floating(
     rtol: float = FLOATING_RTOL,
     atol: float = FLOATING_ATOL,
     frame: str | None = None,
+    stop_at_limits: bool = False,
 ) -> FloatingMotion:
     """Free-floating forward dynamics under joint torques (zero base wrench, zero gravity).
 
@@ -167,18 +181,25 @@ def simulate_floating(
         rtol: relative tolerance of ``solve_ivp`` (RK45).
         atol: absolute tolerance of ``solve_ivp``.
         frame: the frame whose inertial position is tabulated (default the robot's tool frame).
+        stop_at_limits: stop at the first joint-range event.
 
     Returns:
-        The motion, base pose and twist in the inertial frame, momentum and CoM drifts.
+        The motion, base pose and twist in the inertial frame, momentum and CoM drifts,
+        joint-range events.
 
     Raises:
-        SpacearmError: a bad duration or step, too many rows; SpacearmRuntimeError when the
-            integration fails.
+        SpacearmError: a bad duration or step, ``rtol`` below
+            :data:`~spacearm_pin.motion.simulate.MIN_RTOL`, too many rows;
+            SpacearmRuntimeError when the integration fails.
     """
     from scipy.integrate import solve_ivp
 
+    from .simulate import MIN_RTOL, events_found, range_events, rows_with_stop
+
     if not (duration > 0 and dt > 0):
         raise SpacearmError(f"duration {duration} s and dt {dt} s must be > 0")
+    if not rtol >= MIN_RTOL:
+        raise SpacearmError(f"rtol {rtol:g}: expected at least MIN_RTOL = {MIN_RTOL:.3g} (solve_ivp's smallest)")
     steps = int(check_size("the simulation", np.floor(duration / dt + 1e-9) + 1, "rows", MAX_ROWS, "MAX_ROWS",
                            f"{duration:g} s every {dt:g} s: raise --dt or shorten --duration")) - 1  # fmt: skip
     n = robot.n
@@ -214,21 +235,24 @@ def simulate_floating(
     t_eval = np.arange(steps + 1) * dt
     if duration - t_eval[-1] > 1e-12 * duration:
         t_eval = np.append(t_eval, duration)
+    lower, upper, positions = robot.joint_ranges()
+    events = range_events(lower, upper, positions, stop_at_limits)
     try:
-        sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), y0, t_eval=t_eval, rtol=rtol, atol=atol)
+        sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), y0, t_eval=t_eval, rtol=rtol, atol=atol, events=events or None)
     except np.linalg.LinAlgError:
         raise SpacearmRuntimeError("the floating-base dynamics became singular during the integration") from None
     if sol.status == -1:
         raise SpacearmRuntimeError(f"integration failed: {sol.message}")
     nq = robot.model.nq
-    q_full, v_full = sol.y[:nq].T.copy(), sol.y[nq:].T.copy()
+    t_rows, y = rows_with_stop(sol)
+    q_full, v_full = y[:, :nq].copy(), y[:, nq:].copy()
     q_full[:, 3:7] /= np.linalg.norm(q_full[:, 3:7], axis=1, keepdims=True)
     state = split_state(robot, q_full, v_full)
     drift, com = _drifts(robot, q_full, v_full)
-    tau = np.array([tau_of(t) for t in sol.t])
+    tau = np.array([tau_of(t) for t in t_rows])
     return FloatingMotion(
-        sol.t, state.q, state.qd, tau, state.base_pose, state.base_twist, frame_in_inertial(robot, q_full, frame),
-        drift, com, robot.model.frames[robot.frame_id(frame)].name,
+        t_rows, state.q, state.qd, tau, state.base_pose, state.base_twist, frame_in_inertial(robot, q_full, frame),
+        drift, com, robot.model.frames[robot.frame_id(frame)].name, events_found(events, sol), sol.status == 1,
     )  # fmt: skip
 
 

@@ -59,9 +59,7 @@ class InertialTracking:
         q0 = np.asarray(q0, dtype=float)
         self.com0 = system_com(robot, full_configuration(robot, q0))
         self.evaluations = 0
-        limits = [(robot.model.lowerPositionLimit[j.idx_q], robot.model.upperPositionLimit[j.idx_q]) if j.nq == 1
-                  else (-np.inf, np.inf) for j in robot.model.joints[2:]]  # fmt: skip
-        self.lower, self.upper = np.array([lo for lo, _ in limits]), np.array([hi for _, hi in limits])
+        self.lower, self.upper, _ = robot.joint_ranges()
         y0 = np.concatenate([q0, IDENTITY_POSE[3:7]])
         t0, t1 = float(path.t_knots[0]), float(path.t_knots[-1])
         self.solution = solve_ivp(

@@ -103,7 +103,7 @@ class SimulationResult:
             "t_end_s": float(self.t[-1]),
             "q_final_rad": self.q[-1].tolist(),
             "v_final_rad_s": self.qd[-1].tolist(),
-            "events": [{"t_s": e.t, "joint": e.joint, "bound": e.bound, "limit_rad": e.limit} for e in self.events],
+            "events": event_dicts(self.events),
             "stopped_at_limit": self.stopped,
             "energy": {
                 "work_J": float(self.work[-1]),
@@ -114,6 +114,72 @@ class SimulationResult:
         }
 
 
+def range_events(lower: np.ndarray, upper: np.ndarray, positions: np.ndarray, stop_at_limits: bool) -> list:
+    """``solve_ivp`` events of joints leaving their ranges.
+
+    Args:
+        lower: lower limits [rad or m], shape (n,); ``-inf``: none.
+        upper: upper limits [rad or m], shape (n,); ``inf``: none.
+        positions: index of each joint's position in the integrated state ``y``, shape (n,);
+            a negative index: no event (a continuous joint, whose angle is not in ``y``).
+        stop_at_limits: the events are terminal (the integration stops at the first).
+
+    Returns:
+        The event functions, each carrying ``(joint index, bound, limit)`` in ``.meta``.
+    """
+    events = []
+    for k, index in enumerate(np.asarray(positions, dtype=int)):
+        for bound, limit in (("lower", lower[k]), ("upper", upper[k])):
+            if index < 0 or not np.isfinite(limit):
+                continue
+
+            def ev(t, y, index=int(index), limit=float(limit)):
+                return y[index] - limit
+
+            ev.terminal = stop_at_limits  # type: ignore[attr-defined]  # solve_ivp reads these attributes
+            ev.direction = -1 if bound == "lower" else 1  # type: ignore[attr-defined]
+            ev.meta = (k, bound, float(limit))  # type: ignore[attr-defined]
+            events.append(ev)
+    return events
+
+
+def events_found(events: list, sol) -> list[RangeEvent]:
+    """The :class:`RangeEvent` s of a ``solve_ivp`` solution run with :func:`range_events`, in time order."""
+    found = []
+    for ev, times in zip(events, sol.t_events or [], strict=False):
+        k, bound, limit = ev.meta
+        found += [RangeEvent(float(t), k + 1, bound, limit) for t in times]
+    return sorted(found, key=lambda e: e.t)
+
+
+def rows_with_stop(sol) -> tuple[np.ndarray, np.ndarray]:
+    """A ``solve_ivp`` solution's times (N,) and states (N, m), ending at a terminal event.
+
+    Stopped by a terminal event, ``solve_ivp`` returns the output times before it only: the
+    state at the event (the joint at its limit) is appended as the last row.
+    """
+    t, y = sol.t, sol.y.T
+    if sol.status == 1:
+        stops = [(ts[-1], ys[-1]) for ts, ys in zip(sol.t_events, sol.y_events, strict=True) if len(ts)]
+        t_stop, y_stop = max(stops, key=lambda pair: pair[0])
+        if len(t) == 0 or t_stop > t[-1]:
+            t, y = np.append(t, t_stop), np.vstack([y, y_stop])
+    return t, y
+
+
+def format_events(events: list[dict[str, Any]]) -> list[str]:
+    """Terminal lines of range events (``summary["events"]``)."""
+    return [
+        f"t = {e['t_s']:.4g} s: joint {e['joint']} leaves its range at its {e['bound']} limit {e['limit_rad']:.6g} rad"
+        for e in events
+    ]
+
+
+def event_dicts(events: list[RangeEvent]) -> list[dict[str, Any]]:
+    """JSON-ready range events."""
+    return [{"t_s": e.t, "joint": e.joint, "bound": e.bound, "limit_rad": e.limit} for e in events]
+
+
 def format_simulation(summary: dict[str, Any]) -> str:
     """Terminal text of :meth:`SimulationResult.summary`."""
     energy = summary["energy"]
@@ -122,10 +188,7 @@ def format_simulation(summary: dict[str, Any]) -> str:
         f"final q [rad]    {np.round(summary['q_final_rad'], 6).tolist()}",
         f"final qd [rad/s] {np.round(summary['v_final_rad_s'], 6).tolist()}",
     ]
-    lines += [
-        f"t = {e['t_s']:.4g} s: joint {e['joint']} leaves its range at its {e['bound']} limit {e['limit_rad']:.6g} rad"
-        for e in summary["events"]
-    ]
+    lines += format_events(summary["events"])
     lines.append(
         f"energy: work {energy['work_J']:.6g} J, change of kinetic energy {energy['delta_kinetic_J']:.6g} J "
         f"(balance error {energy['balance_error_J']:.3g} J)"
@@ -284,19 +347,7 @@ def simulate(
             )
         return out
 
-    events = []
-    for k in range(nv):
-        for bound, limit in (("lower", lower[k]), ("upper", upper[k])):
-            if not np.isfinite(limit):
-                continue
-
-            def ev(t, y, k=k, limit=limit):
-                return y[k] - limit
-
-            ev.terminal = stop_at_limits  # type: ignore[attr-defined]  # solve_ivp reads these attributes
-            ev.direction = -1 if bound == "lower" else 1  # type: ignore[attr-defined]
-            ev.meta = (k, bound, float(limit))  # type: ignore[attr-defined]
-            events.append(ev)
+    events = range_events(lower, upper, np.arange(nv), stop_at_limits)
     t_eval = np.arange(steps + 1) * dt
     if duration - t_eval[-1] > 1e-12 * duration:  # relative: a duration of 1e-300 s still ends the rows
         t_eval = np.append(t_eval, duration)
@@ -308,17 +359,13 @@ def simulate(
     )  # fmt: skip
     if sol.status == -1:
         raise SpacearmRuntimeError(f"integration failed: {sol.message}")
-    found = []
-    for ev, times in zip(events, sol.t_events or [], strict=False):
-        k, bound, limit = ev.meta  # type: ignore[attr-defined]
-        found += [RangeEvent(float(t), k + 1, bound, limit) for t in times]
-    found.sort(key=lambda e: e.t)
-    y = sol.y.T
+    found = events_found(events, sol)
+    t_rows, y = rows_with_stop(sol)
     q, v, work = y[:, :nv], y[:, nv : 2 * nv], y[:, -1]
-    tau = np.array([tau_of(t, q[i], v[i]) for i, t in enumerate(sol.t)])
+    tau = np.array([tau_of(t, q[i], v[i]) for i, t in enumerate(t_rows)])
     kinetic = np.array([pin.computeKineticEnergy(model, data, config(q[i]), v[i]) for i in range(len(q))])
     potential = np.array([pin.computePotentialEnergy(model, data, config(q[i])) for i in range(len(q))])
     return SimulationResult(
-        t=sol.t, q=q, qd=v, tau=tau, events=found, stopped=sol.status == 1, work=work,
+        t=t_rows, q=q, qd=v, tau=tau, events=found, stopped=sol.status == 1, work=work,
         kinetic=kinetic, potential=potential, model_name=name,
     )  # fmt: skip
