@@ -7,6 +7,7 @@ happen inside the subcommands that need them.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import re
@@ -158,7 +159,6 @@ class _Progress:
 
 def cmd_verify(args: argparse.Namespace) -> int:
     """``spacearm verify``: a hand model against Pinocchio; exit 0 match, 1 mismatch."""
-    import contextlib
     import os
 
     from .atomic import write_text_atomic
@@ -921,6 +921,21 @@ def _replace_closed_streams() -> None:
         setattr(sys, name, writer)
 
 
+@contextlib.contextmanager
+def _one_line_warnings():
+    """Warnings (an impossible inertia, a library's notice) as one line ``spacearm: warning: ...`` on stderr."""
+    import warnings
+
+    from .text import one_line
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"spacearm: warning: {one_line(str(message))}", file=sys.stderr, flush=True)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``spacearm`` command line.
 
@@ -946,7 +961,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     _replace_closed_streams()
     try:
-        with termination_signals():
+        with termination_signals(), _one_line_warnings():
             args = build_parser().parse_args(argv)
             with all_or_nothing():  # several outputs: all of them or none
                 code = int(args.func(args))

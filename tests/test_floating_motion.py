@@ -172,3 +172,11 @@ def test_momentum_drift_of_an_arm_at_rest_is_not_rounding_over_rounding(floating
     for torque in (0.0, 1e-300):
         still = simulate_floating(floating_arm, np.array([torque, 0.0, 0.0]), duration=1.0, dt=0.5)
         assert still.momentum_drift < MOMENTUM_RTOL, (torque, still.momentum_drift)
+
+
+def test_an_impossible_satellite_inertia_is_one_warning_line(capsys):
+    argv = ["simulate", "--torque", "1,1,1", "--base", "floating", "--base-inertia", "1,1,100", "--duration", "0.2"]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("spacearm: warning: link satellite:") and "triangle inequality" in err
+    assert err.count("\n") == 1 and "InertiaWarning" not in err and ".py:" not in err, err

@@ -295,7 +295,11 @@ def resolve_satellite(
     eig = np.sort(np.linalg.eigvalsh(inertia))
     if eig[0] + eig[1] < eig[2] * (1.0 - 1e-12):
         warnings.warn(
-            InertiaWarning("satellite", f"principal moments {eig.round(6).tolist()} break the triangle inequality"),
+            InertiaWarning(
+                "satellite",
+                f"principal moments {eig.round(6).tolist()} kg m^2 break the triangle inequality (a rigid body's "
+                "largest moment is at most the sum of the other two): not a physical satellite",
+            ),
             stacklevel=3,
         )
     return SatelliteParams(mass=float(mass), com=com, inertia=inertia, source=source)
