@@ -220,7 +220,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
             progress=_Progress(not args.json),
             reference=reference,
         )
-    if reference is not None and args.model not in BUILTIN_MODELS:
+    if reference is not None and args.model not in BUILTIN_MODELS and "structure" in checks:
         from .verify.floating_reference import JACOBIAN_NAMES, check_generalized_jacobian
         from .verify.loader import module_attribute
 

@@ -151,3 +151,7 @@ def test_a_users_generalized_jacobian_is_checked(tmp_path, capsys, wrong):
     checks = {c["name"]: c for c in report["structural"]}
     assert checks["generalized_jacobian"]["passed"] is (not wrong)
     assert code == (1 if wrong else 0)
+    # --no-structure leaves out every structural check, the Jacobian's too
+    argv = ["verify", "--model", str(module), "--base", "floating", "--samples", "20", "--json", "--no-structure"]
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["structural"] == []
