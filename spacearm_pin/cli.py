@@ -560,12 +560,15 @@ def cmd_torques(args: argparse.Namespace) -> int:
     from .model.limits import TIP_SPEED_LIMIT
 
     speed = TIP_SPEED_LIMIT if args.speed is None else args.speed
-    if args.payload and args.base == "floating":
-        raise UsageError("--payload with --base floating is not supported yet: leave one of them out")
     floating = _floating_robot(args)
     if args.payload:
-        model = add_payload(robot.model, args.frame, args.payload)
+        model = add_payload(robot.model, args.frame, args.payload)  # refuses a frame fixed to the base
         robot = replace(robot, model=model, data=model.createData())
+        if floating is not None:  # the same point mass, at the same frame, on the satellite-borne arm
+            from .model.frames import default_frame
+
+            held = add_payload(floating.model, args.frame or default_frame(robot.model), args.payload)
+            floating = replace(floating, model=held, data=held.createData())
     if args.jobs is None:
         import os
 

@@ -180,3 +180,29 @@ def test_an_impossible_satellite_inertia_is_one_warning_line(capsys):
     err = capsys.readouterr().err
     assert err.startswith("spacearm: warning: link satellite:") and "triangle inequality" in err
     assert err.count("\n") == 1 and "InertiaWarning" not in err and ".py:" not in err, err
+
+
+def test_a_payload_on_the_floating_arm(tmp_path, capsys):
+    """The payload rides on the satellite-borne arm: a 1e9 kg satellite gives the fixed-base payload torques,
+    the default satellite keeps the momentum at zero, and a payload on the satellite itself is refused."""
+    waypoints = tmp_path / "w.csv"
+    waypoints.write_text(XYZ)
+    tables = {}
+    for name, extra in (
+        ("fixed", []),
+        ("heavy", ["--base", "floating", "--base-mass", "1e9", "--base-inertia", "1e12,1e12,1e12"]),
+        ("free", ["--base", "floating"]),
+        ("free_empty", ["--base", "floating", "--payload", "0"]),
+    ):
+        out = tmp_path / f"{name}.csv"
+        payload = [] if "--payload" in extra else ["--payload", "50"]
+        assert main(["torques", str(waypoints), *payload, *extra, "--rate", "20", "--out", str(out), "--json"]) == 0
+        summary = json.loads(capsys.readouterr().out)
+        assert name == "fixed" or summary["max_momentum"] < 1e-9
+        tables[name] = np.genfromtxt(out, delimiter=",", names=True)
+    tau = [f"tau{j}" for j in (1, 2, 3)]
+    for column in tau:
+        np.testing.assert_allclose(tables["heavy"][column], tables["fixed"][column], rtol=1e-5, atol=1e-6)
+    assert max(np.max(np.abs(tables["free"][c] - tables["free_empty"][c])) for c in tau) > 0.1  # it weighs
+    assert main(["torques", str(waypoints), "--payload", "5", "--frame", "base_link", "--base", "floating"]) == 2
+    assert "fixed to the base" in capsys.readouterr().err
