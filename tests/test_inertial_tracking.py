@@ -55,3 +55,58 @@ def test_the_tracked_torques_replayed_open_loop_reach_the_waypoints(tmp_path, ca
     motion = simulate_floating(load_floating_robot(with_visuals=False), torque, q0=q0, duration=8.0, dt=4.0)
     points = np.loadtxt(WAYPOINTS.splitlines()[1:], delimiter=",")[:, 1:]
     np.testing.assert_allclose(motion.p_frame, points, atol=REPLAY_ATOL)
+
+
+#: ur5 pose waypoints (times given: the tool's roll, pitch, yaw [rad] as in a URDF's rpy).
+UR5_POSES = (
+    "t,x,y,z,roll,pitch,yaw\n0,0.4,0.1,0.4,3.1,0.1,0.2\n3,0.3,-0.3,0.5,3.0,0.2,0.5\n6,0.35,0.2,0.35,2.9,-0.1,0.3\n"
+)
+#: Orientation miss [rad] of the tracked pose.
+TURN_ATOL = 1e-6
+
+
+def test_a_six_joint_robot_tracks_poses_in_the_inertial_frame(tmp_path, capsys):
+    """ur5 on a 30 kg satellite: the tool's inertial pose at the waypoints, rebuilt independently (yourdfpy FK
+    of the CSV's joints, the CSV's base quaternion by scipy), is the waypoint's; untracked, it is not."""
+    import yourdfpy
+    from scipy.spatial.transform import Rotation
+
+    from spacearm_pin import find_robot_urdf
+
+    waypoints = tmp_path / "poses.csv"
+    waypoints.write_text(UR5_POSES)
+    wanted = np.loadtxt(UR5_POSES.splitlines()[1:], delimiter=",")
+    urdf = yourdfpy.URDF.load(str(find_robot_urdf("ur5")), load_meshes=False, build_scene_graph=True)
+    joints = urdf.actuated_joint_names
+    worst = {}
+    for track in ("base", "inertial"):
+        out = tmp_path / f"{track}.csv"
+        argv = ["torques", str(waypoints), "--robot", "ur5", "--base", "floating", "--base-mass", "30",
+                "--rate", "50", "--track", track, "--out", str(out), "--json"]  # fmt: skip
+        assert main(argv) == 0, capsys.readouterr().err
+        summary = json.loads(capsys.readouterr().out)
+        table = np.genfromtxt(out, delimiter=",", names=True)
+        misses, turns = [], []
+        for t, *pose in wanted:
+            row = table[np.argmin(np.abs(table["t"] - t))]
+            urdf.update_cfg({name: row[f"q{k + 1}"] for k, name in enumerate(joints)})
+            tool_in_base = np.array(urdf.get_transform("tool0"), dtype=float)
+            base = Rotation.from_quat([row[f"base_q{c}"] for c in "xyzw"])
+            p_base = np.array([row[f"base_{c}"] for c in "xyz"])
+            p_tool = p_base + base.apply(tool_in_base[:3, 3])
+            r_tool = base * Rotation.from_matrix(tool_in_base[:3, :3])
+            misses.append(np.linalg.norm(p_tool - np.array(pose[:3])))
+            turns.append((Rotation.from_euler("xyz", pose[3:]).inv() * r_tool).magnitude())
+        np.testing.assert_allclose(misses, summary["waypoint_miss_inertial_m"], atol=1e-9)
+        np.testing.assert_allclose(turns, summary["waypoint_orientation_miss_inertial_rad"], atol=1e-9)
+        worst[track] = (max(misses), max(turns))
+    assert worst["inertial"][0] < TRACK_ATOL and worst["inertial"][1] < TURN_ATOL, worst
+    assert worst["base"][0] > 1e-3 and worst["base"][1] > 1e-4, worst
+
+
+def test_the_arm_cannot_track_a_pose(tmp_path, capsys):
+    waypoints = tmp_path / "p.csv"
+    waypoints.write_text("x,y,z,roll,pitch,yaw\n2.5,0,0.3,0,0,0\n2.0,0.8,0.6,0,0,0.3\n")
+    assert main(["torques", str(waypoints), "--base", "floating", "--track", "inertial"]) == 2
+    err = capsys.readouterr().err
+    assert "not also orient it" in err and err.count("\n") == 1

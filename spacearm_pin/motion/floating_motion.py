@@ -291,6 +291,8 @@ class BaseReaction:
         self.com0: np.ndarray | None = None
         self.max_momentum = 0.0
         self.evaluations = 0
+        #: The followed frame's orientations in the inertial frame at the last block's rows, (N, 3, 3).
+        self.rotations = np.zeros((0, 3, 3))
 
     def _omega_local(self, t: float) -> np.ndarray:
         """The base's angular velocity [rad/s] in base_link axes at time ``t`` [s] of the joint motion."""
@@ -342,13 +344,14 @@ class BaseReaction:
         rows[:, BASE_NQ : BASE_NQ + BASE_NV] = twist_local_to_world(poses, twist_local)
         q_full = full_configuration(robot, q, poses)
         v_full = np.concatenate([twist_local, qd], axis=1)
-        velocities, momenta = np.empty((len(t), 3)), np.empty((len(t), 6))
+        velocities, momenta, self.rotations = np.empty((len(t), 3)), np.empty((len(t), 6)), np.empty((len(t), 3, 3))
         world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         for i in range(len(t)):
             # Pinocchio's centroidal momentum: an independent check that the reaction keeps it at zero
             momenta[i] = pin.computeCentroidalMomentum(model, data, q_full[i], v_full[i]).vector
             pin.updateFramePlacement(model, data, fid)  # computeCentroidalMomentum ran the kinematics
             rows[i, 13:16] = data.oMf[fid].translation
+            self.rotations[i] = data.oMf[fid].rotation
             velocities[i] = pin.getFrameVelocity(model, data, fid, world).linear
         self.max_momentum = max(self.max_momentum, float(np.max(np.abs(momenta))))
         speeds = np.linalg.norm(velocities, axis=1)
@@ -400,6 +403,7 @@ class FloatingProfile:
         self.reaction = BaseReaction(robot, joint_motion, frame, self.dynamics)
         self.max_rotation = 0.0
         self.at_waypoints: list[np.ndarray] = []
+        self.rotations_at_waypoints: list[np.ndarray] = []
 
     def torques(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Reduced joint torques [N m or N], shape (N, n)."""

@@ -3,7 +3,9 @@
 With the satellite free, a joint motion planned for a fixed base misses its targets in inertial
 space (the base turns and drifts). Here the joint rates come from the generalized Jacobian
 ``J*`` (Umetani & Yoshida 1989): ``qd = J*+ (xd_line(t) + K (x_line(t) - x))``, ``x`` the tool's
-inertial position, ``J*`` taken at the current base attitude. The motion is path-dependent,
+inertial position, ``J*`` taken at the current base attitude; with orientation columns (robots of six joints or
+more) the tool's attitude follows the path's geodesic the same way, on the angular rows of
+``J*``. The motion is path-dependent,
 so the joint positions and the base's attitude are integrated together (``solve_ivp``, RK45,
 error-controlled, dense output); the base's position follows from the fixed centre of mass.
 The feedback term ``K`` only removes the integration's own drift.
@@ -40,7 +42,8 @@ class InertialTracking:
 
     Args:
         robot: the arm on its satellite (inertial frame = base frame at t = 0).
-        path: the tool's path in the inertial frame (positions only).
+        path: the tool's path in the inertial frame (positions, and orientations for a robot of
+            six joints or more).
         q0: joint positions [rad or m] at the path's start (the tool at its first point), shape (n,).
         frame: the tool frame (default the robot's).
 
@@ -51,8 +54,11 @@ class InertialTracking:
     def __init__(self, robot: FloatingRobot, path: LinePath, q0: np.ndarray, frame: str | None = None):
         from scipy.integrate import solve_ivp
 
-        if path.rotations is not None:
-            raise SpacearmError("--track inertial follows positions only: leave out the orientation columns")
+        if path.rotations is not None and robot.n < 6:
+            raise SpacearmError(
+                f"--track inertial with orientation columns needs at least 6 joints to hold a pose (the robot has "
+                f"{robot.n}): leave out the orientation columns to track positions only"
+            )
         self.robot, self.path, self.frame = robot, path, frame
         self.n = robot.n
         self.frame_id = robot.frame_id(frame)
@@ -82,10 +88,15 @@ class InertialTracking:
         pose = self.pose(q, quat)
         pin.framesForwardKinematics(self.robot.model, self.robot.data, full_configuration(self.robot, q, pose))
         x = self.robot.data.oMf[self.frame_id].translation
-        p_line, v_line, _, _, _, _ = self.path.task(np.array([t]))
-        jac = generalized_jacobian(self.robot, q, base_pose=pose, frame=self.frame)[:3]
+        p_line, v_line, _, rot_line, w_line, _ = self.path.task(np.array([t]))
+        jac = generalized_jacobian(self.robot, q, base_pose=pose, frame=self.frame)
         target = v_line[0] + TRACK_GAIN * (p_line[0] - x)
-        qd = jac.T @ np.linalg.solve(jac @ jac.T + TRACK_DAMPING**2 * np.eye(3), target)
+        if rot_line is None:
+            jac = jac[:3]
+        else:  # the orientation too: the rotation vector [rad] from the tool's attitude to the line's, inertial axes
+            error = pin.log3(rot_line[0] @ self.robot.data.oMf[self.frame_id].rotation.T)
+            target = np.concatenate([target, w_line[0] + TRACK_GAIN * error])
+        qd = jac.T @ np.linalg.solve(jac @ jac.T + TRACK_DAMPING**2 * np.eye(len(jac)), target)
         omega = zero_momentum_velocity(self.robot, q, qd)[3:BASE_NV]
         return qd, attitude_rate(quat, omega)
 

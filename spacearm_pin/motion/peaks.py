@@ -195,6 +195,9 @@ def format_summary(summary: dict[str, Any], strict: bool = False) -> str:
                 f"the frame misses the waypoints in the inertial frame by [m]: {misses} "
                 f"(capture tolerance {CAPTURE_TOLERANCE:g} m)"
             )
+        if summary.get("waypoint_orientation_miss_inertial_rad") is not None:
+            turns = ", ".join(f"{m:.4g}" for m in summary["waypoint_orientation_miss_inertial_rad"])
+            lines.append(f"and its orientation by [rad]: {turns}")
     lines += [f"note: {note}" for note in summary.get("interpolation", {}).get("notes", [])]
     lines.append(_gate_line(summary, strict))
     return "\n".join(lines)

@@ -316,7 +316,9 @@ class ProfilePlan:
             check_finite(dict(zip(self.columns, table.T, strict=True)), self.tracker.overflow_hint)
             self.tracker.update(part)
             if self.floating is not None:
-                self.floating.at_waypoints.extend(part.p_tool[np.isin(part.trajectory.t, self.t_knots)])
+                at_knots = np.isin(part.trajectory.t, self.t_knots)
+                self.floating.at_waypoints.extend(part.p_tool[at_knots])
+                self.floating.rotations_at_waypoints.extend(self.floating.reaction.rotations[at_knots])
             yield table
 
     def floating_summary(self) -> dict[str, Any]:
@@ -327,10 +329,15 @@ class ProfilePlan:
         """
         if self.floating is None:
             return {"base": "fixed"}
-        misses = None
+        misses = turns = None
         if self.waypoints.kind == "xyz" and len(self.floating.at_waypoints) == len(self.t_knots):
             reached = np.array(self.floating.at_waypoints)
             misses = np.linalg.norm(reached - self.waypoints.values, axis=1).tolist()
+            if self.waypoints.rotations is not None:
+                import pinocchio as pin
+
+                turned = zip(self.floating.rotations_at_waypoints, self.waypoints.rotations, strict=True)
+                turns = [float(np.linalg.norm(pin.log3(wanted.T @ got))) for got, wanted in turned]
         return {
             "base": "floating",
             "satellite": self.floating.robot.satellite.to_dict(),
@@ -338,6 +345,7 @@ class ProfilePlan:
             "max_momentum": self.floating.reaction.max_momentum,
             "waypoint_miss_inertial_m": misses,
             "max_waypoint_miss_inertial_m": None if misses is None else max(misses),
+            "waypoint_orientation_miss_inertial_rad": turns,
         }
 
     def profile(self) -> TorqueProfile:
