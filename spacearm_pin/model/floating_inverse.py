@@ -124,7 +124,7 @@ class ReducedInverseDynamics:
     def _solve_chunk(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, with_inertia: bool = False
     ) -> tuple[np.ndarray, ...]:
-        """``(tau, v_b, a_b)``, and with ``with_inertia`` the generalized inertia matrices H* (N, n, n).
+        """``(tau, v_b, a_b)``; with ``with_inertia``, ``(tau, v_b, None, H*)`` (H* of shape (N, n, n)).
 
         With ``S = H_b^-1 H_bm`` (N, 6, n): ``v_b = -S qd``, ``a_b = -H_b^-1 f_b``,
         ``tau = f_m - S^T f_b`` (``H_b`` is symmetric) and ``H* = H_mm - H_bm^T S``.
@@ -139,10 +139,9 @@ class ReducedInverseDynamics:
         pin.rneaInParallel(self.jobs, self.pool, np.ascontiguousarray(q_full.T), v_full, a_full, forces)
         f_b = forces[:BASE_NV].T
         tau = forces[BASE_NV:].T - np.einsum("nij,ni->nj", solved, f_b)
-        a_b = -np.einsum("nij,nj->ni", h_b_inv, f_b)
         if not with_inertia:
-            return tau, v_b, a_b
-        return tau, v_b, a_b, _reduced_inertia(mass, solved)
+            return tau, v_b, -np.einsum("nij,nj->ni", h_b_inv, f_b)
+        return tau, v_b, None, _reduced_inertia(mass, solved)
 
     def _blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
         """Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), ``H_b^-1``, ``H_b^-1 H_bm``."""
