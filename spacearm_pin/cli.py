@@ -627,9 +627,12 @@ def cmd_torques(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``spacearm reproduce``: sections 2 and 3 of the paper and the verification, with verdicts."""
-    from .reproduce.run import format_verdicts, reproduce
+    from .reproduce.run import DEFAULT_OUT, format_verdicts, reproduce, robot_urdf
 
-    report = reproduce(args.out)
+    # --html alone writes only the page; --out (or neither option) writes the folder
+    out = args.out if args.out is not None else (None if args.html is not None else DEFAULT_OUT)
+    _check_outputs({"--html": args.html}, inputs=[robot_urdf()])
+    report = reproduce(out, html=args.html)
     print(format_verdicts(report))
     return 0
 
@@ -878,8 +881,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="reproduce the paper end to end, with a verdict per claim")
     rep.add_argument(
-        "--out", default="reproduction", metavar="DIR",
-        help="output folder (default reproduction/); an existing one is replaced only if empty or a reproduction",
+        "--out", metavar="DIR",
+        help="output folder: report.md, report.json, figures (default reproduction/ unless --html is given alone); "
+        "an existing one is replaced only if empty or a reproduction",
+    )  # fmt: skip
+    rep.add_argument(
+        "--html", metavar="PAGE.html",
+        help="also (or, without --out, only) write the report as one self-contained HTML page: text, verdicts, "
+        "figures and the 3-D motions, no network needed (about 4 MB, a few seconds more)",
     )  # fmt: skip
     rep.set_defaults(func=cmd_reproduce)
     return parser

@@ -61,7 +61,13 @@ def plan_knots(kin: ArmKinematics, q_start: np.ndarray, plan: Plan, timing: str)
 
 
 def motion_metrics(
-    robot: Robot, kin: ArmKinematics, q_start: np.ndarray, plan: Plan, timing: str, rate: float = COMPARISON_RATE
+    robot: Robot,
+    kin: ArmKinematics,
+    q_start: np.ndarray,
+    plan: Plan,
+    timing: str,
+    rate: float = COMPARISON_RATE,
+    keep: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Drive the arm through a plan's points and measure the motion.
 
@@ -73,18 +79,24 @@ def motion_metrics(
         timing: ``paper`` (1 s per point), ``speed`` (peak tip speed = 0.3 m/s) or ``plan``
             (the plan's own times).
         rate: output rate [Hz].
+        keep: when given, filled with the motion's series: ``t`` [s] (N,), ``q`` [rad] (N, 3),
+            ``tip_speed`` [m/s] (N,), ``tau`` [N m] (N, 3), the plan's ``points`` [m] (K, 3)
+            and ``goal`` [m] (3,).
 
     Returns:
         JSON-ready figures.
     """
     t_knots, q_knots = plan_knots(kin, q_start, plan, timing)
     t = sample_times(float(t_knots[-1]), rate, extra=t_knots)
-    profile = profile_from_trajectory(robot, kin, through_waypoints(t_knots, q_knots, t), t_knots, q_knots)
+    traj = through_waypoints(t_knots, q_knots, t)
+    profile = profile_from_trajectory(robot, kin, traj, t_knots, q_knots)
     tip_speed, power = profile.tip_speed, profile.power
     dist = np.linalg.norm(profile.p_tool - plan.goal, axis=1)
     inside = np.flatnonzero(dist <= CAPTURE_TOLERANCE)
     tip = check_peak("peak tip speed", tip_speed, TIP_SPEED_LIMIT, "m/s", "table 1", rtol=TIP_SPEED_RTOL)
     power_check = check_peak("peak power", power, PEAK_POWER_LIMIT, "W", "table 1")
+    if keep is not None:
+        keep.update(t=t, q=traj.q, tip_speed=tip_speed, tau=profile.tau, points=plan.points, goal=plan.goal)
     return {
         "method": plan.method,
         "timing": timing,
@@ -93,6 +105,7 @@ def motion_metrics(
         "peak_tip_speed_m_s": tip.peak[0],
         "tip_speed_ok": tip.passed,
         "peak_torque_Nm": float(np.max(np.abs(profile.tau))),
+        "peak_torque_per_joint_Nm": np.max(np.abs(profile.tau), axis=0).tolist(),
         "peak_power_W": power_check.peak[0],
         "power_ok": power_check.passed,
         "capture_time_s": float(t[inside[0]]) if inside.size else None,
@@ -100,13 +113,16 @@ def motion_metrics(
     }
 
 
-def compare_planners(robot: Robot, q_start: np.ndarray, goal: np.ndarray) -> list[dict[str, Any]]:
+def compare_planners(
+    robot: Robot, q_start: np.ndarray, goal: np.ndarray, keep: dict[str, dict[str, Any]] | None = None
+) -> list[dict[str, Any]]:
     """Linear and bisection (paper timing and speed-limited) against our smooth planner.
 
     Args:
         robot: the arm.
         q_start: start configuration [rad], shape (3,).
         goal: goal tool position [m] in the base frame, shape (3,).
+        keep: when given, filled with label -> the motion's series (see :func:`motion_metrics`).
 
     Returns:
         One figure dictionary per (planner, timing), with a ``label``.
@@ -117,12 +133,14 @@ def compare_planners(robot: Robot, q_start: np.ndarray, goal: np.ndarray) -> lis
     rows = []
     for plan in (linear_plan(start, goal, LINEAR_POINTS), bisection_plan(start, goal, BISECTION_TOL)):
         for timing in ("paper", "speed"):
-            row = motion_metrics(robot, kin, q_start, plan, timing)
-            row["label"] = f"{plan.method}, {'1 s/point' if timing == 'paper' else '0.3 m/s'}"
-            rows.append(row)
-    row = motion_metrics(
-        robot, kin, q_start, smooth_plan(start, goal, SMOOTH_SPEED_MARGIN * TIP_SPEED_LIMIT, rate=SMOOTH_RATE), "plan"
-    )
-    row["label"] = "smooth (ours)"
-    rows.append(row)
+            label = f"{plan.method}, {'1 s/point' if timing == 'paper' else '0.3 m/s'}"
+            series: dict[str, Any] = {}
+            rows.append({**motion_metrics(robot, kin, q_start, plan, timing, keep=series), "label": label})
+            if keep is not None:
+                keep[label] = series
+    series = {}
+    smooth = smooth_plan(start, goal, SMOOTH_SPEED_MARGIN * TIP_SPEED_LIMIT, rate=SMOOTH_RATE)
+    rows.append({**motion_metrics(robot, kin, q_start, smooth, "plan", keep=series), "label": "smooth (ours)"})
+    if keep is not None:
+        keep["smooth (ours)"] = series
     return rows

@@ -35,6 +35,7 @@ from ..model.robot import load_robot
 from ..motion.kinematics import ArmKinematics
 from ..motion.simulate import simulate
 from ..motion.trajectory import point_to_point, sample_times
+from ..text import quote
 from ..verify.builtin import builtin_model
 from ..verify.harness import verify_dynamics
 from .folder import (
@@ -67,6 +68,11 @@ INVERSE_TARGET, INVERSE_DURATION = np.array([2.0, 0.8, 0.9]), 10.0
 VERIFY_SAMPLES = 2000
 #: Start configuration [rad] and goal [m] of the planner comparison on the real arm.
 COMPARE_START, COMPARE_GOAL = np.array([0.0, 0.3, -0.4]), np.array([2.0, 0.9, 0.8])
+#: The report folder when neither --out nor --html is given.
+DEFAULT_OUT = "reproduction"
+#: Figures of the refutations (reproduce/figures.py).
+PAPER_SIM_FIGURE, SPIN_FIGURE = "fig2_4_paper_vs_aba.png", "fig3_qd1_spinning.png"
+MISS_FIGURE, LIMITS_FIGURE = "fig5_miss_at_target.png", "planner_limits.png"
 
 
 @dataclass
@@ -174,10 +180,12 @@ def _dynamics_claims(claims: list[Claim], robot) -> dict[str, Any]:
 
 def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     from ..plots import plot_joint_motion
+    from .figures import plot_paper_vs_aba, plot_spin
 
     model = robot.model
     paper_model = builtin_model("paper", robot)
     runs: dict[str, Any] = {}
+    series: dict[str, dict[str, Any]] = {}
     for k, torque in enumerate(SIM_TORQUES):
         tau = np.zeros(3)
         tau[k] = torque
@@ -190,6 +198,10 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
                 res.t, res.q, res.qd, folder / fig, f"sec. 2.1.{k + 1}: tau{k + 1} = {torque:g} N m, q0 = {q0.tolist()}"
             )
             dq = res.q[-1] - res.q[0]
+            series[key] = {
+                "t": res.t, "q": res.q, "q_paper": paper_res.q,
+                "title": f"sec. 2.1.{k + 1}: tau{k + 1} = {torque:g} N m, q0 = {q0.tolist()} rad",
+            }  # fmt: skip
             line = np.polyfit(res.t, res.qd[:, 0], 1)
             dev = float(np.max(np.abs(np.polyval(line, res.t) - res.qd[:, 0])) / max(np.ptp(res.qd[:, 0]), 1e-300))
             runs[key] = {
@@ -226,6 +238,14 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     ratio = abs(z["delta_q_rad"][2]) / abs(z["delta_q_rad"][1])
     spinning = simulate(model, np.array([0.0, SIM_TORQUES[1], 0.0]), v0=np.array([SPIN_RATE, 0.0, 0.0]))
     spin_change = float(np.max(np.abs(spinning.qd[:, 0] - SPIN_RATE)) / SPIN_RATE)
+    data = model.createData()
+    momentum = np.array([pin.crba(model, data, q)[0] @ v for q, v in zip(spinning.q, spinning.qd, strict=True)])
+    momentum_change = float(np.max(np.abs(momentum - momentum[0])) / abs(momentum[0]))
+    plot_spin(
+        spinning.t, spinning.qd[:, 0], SPIN_RATE, _round(spin_change), momentum, folder / SPIN_FIGURE,
+        f"sec. 2.1.2 caveat: tau2 = {SIM_TORQUES[1]:g} N m from q = 0 with qd1 = {SPIN_RATE:g} rad/s:\nqd1 is not "
+        "constant (as claimed), the angular momentum about z is",
+    )  # fmt: skip
     claims.append(
         Claim(
             "2.1.2", "2.1.2", "torque on joint 2 only: qd1 stays constant, theta2 and theta3 both move and affect "
@@ -235,13 +255,14 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             f"{z['delta_q_rad'][2]:.3g} rad, {ratio:.2f} times as much and the other way (a reaction through M23). "
             f"Caveat: qd1 stays constant only at qd1 = 0. Started at qd1 = {SPIN_RATE:g} rad/s, qd1 changes by "
             f"{100 * spin_change:.3g} % in 5 s as M11 changes: the angular momentum about the vertical axis is "
-            "conserved, not qd1",
-            figures=[z["figure"], nz["figure"]],
+            f"conserved, not qd1 (M11 qd1 stays within {momentum_change:.1g} of its start, relative)",
+            figures=[z["figure"], nz["figure"], SPIN_FIGURE],
             numbers={
                 "zero": z,
                 "nonzero": nz,
                 "ratio_theta3_theta2": ratio,
                 "qd1_relative_change_spinning": spin_change,
+                "momentum_relative_change_spinning": momentum_change,
             },
         )
     )  # fmt: skip
@@ -256,6 +277,8 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
         )
     )  # fmt: skip
     worst = max(runs.values(), key=lambda r: r["paper_model_max_angle_difference_rad"])
+    differences = {k: r["paper_model_max_angle_difference_rad"] for k, r in runs.items()}
+    plot_paper_vs_aba(series, _round(differences), folder / PAPER_SIM_FIGURE)
     claims.append(
         Claim(
             "2.1-validates-model", "2", "the simulations of sec. 2.1 verify the accuracy of the dynamic model",
@@ -263,14 +286,15 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             "the qualitative behaviour the paper reads from its figures is the same with eqs. (6)-(8) and with the "
             "correct dynamics, so it cannot tell them apart; yet simulated with eqs. (6)-(8) the angles differ from "
             f"Pinocchio's by up to {worst['paper_model_max_angle_difference_rad']:.3g} rad in 5 s",
-            numbers={k: r["paper_model_max_angle_difference_rad"] for k, r in runs.items()},
+            figures=[PAPER_SIM_FIGURE], numbers=differences,
         )
     )  # fmt: skip
     return runs
 
 
-def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+def _inverse_claim(claims: list[Claim], robot, folder: Path, motions: list[dict[str, Any]]) -> dict[str, Any]:
     from ..plots import plot_joint_motion
+    from .figures import plot_inverse_miss
 
     model = robot.model
     kin = ArmKinematics.from_model(model)
@@ -278,6 +302,7 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     out: dict[str, Any] = {"target_m": INVERSE_TARGET.tolist(), "q_goal_rad": q_goal.tolist()}
     params = ArmParams.from_model(model)
     figures = []
+    kept: dict[str, dict[str, Any]] = {}
     for kind in ("cubic", "quintic"):
         t = sample_times(INVERSE_DURATION, 100.0)
         traj = point_to_point(np.zeros(3), q_goal, INVERSE_DURATION, t, kind)
@@ -288,7 +313,7 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             t, traj.q, traj.qd, folder / fig, f"sec. 2.2 ({kind}): target {INVERSE_TARGET.tolist()} m", tau
         )
         figures.append(fig)
-        results = {}
+        results, sims = {}, {}
         for name, profile in (("pinocchio", tau), ("paper", tau_paper)):
 
             def feed(tt, q, v, profile=profile, t=t):
@@ -296,6 +321,8 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
 
             sim = simulate(model, feed, duration=INVERSE_DURATION, dt=0.1, rtol=1e-10, atol=1e-12)
             results[name] = float(np.linalg.norm(kin.tool_position(sim.q[-1]) - INVERSE_TARGET))
+            sims[name] = sim
+        kept[kind] = sims
         out[kind] = {
             "peak_torque_Nm": np.max(np.abs(tau), axis=0).tolist(),
             "final_error_m_rnea_torques": results["pinocchio"],
@@ -303,6 +330,20 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             "max_torque_difference_paper_Nm": float(np.max(np.abs(tau_paper - tau))),
             "figure": fig,
         }
+    labels = {"pinocchio": "RNEA torques", "paper": "eqs. (6)-(8) torques"}
+    rounded, sims = _round(out["quintic"]), kept["quintic"]
+    plot_inverse_miss(
+        sims["pinocchio"].t, {labels[n]: kin.tool_position(sims[n].q) for n in labels},
+        {labels["pinocchio"]: rounded["final_error_m_rnea_torques"],
+         labels["paper"]: rounded["final_error_m_paper_torques"]},
+        INVERSE_TARGET, CAPTURE_TOLERANCE, folder / MISS_FIGURE,
+    )  # fmt: skip
+    figures.append(MISS_FIGURE)
+    for name, miss in (("pinocchio", "final_error_m_rnea_torques"), ("paper", "final_error_m_paper_torques")):
+        motions.append({
+            "claim": "2.2", "title": f"sec. 2.2, quintic plan, {labels[name]} open loop: tool ends "
+            f"{rounded[miss]:.3g} m from the target", "t": sims[name].t, "q": sims[name].q, "target": INVERSE_TARGET,
+        })  # fmt: skip
     ok = out["quintic"]["final_error_m_rnea_torques"] <= CAPTURE_TOLERANCE
     paper_ok = out["quintic"]["final_error_m_paper_torques"] <= CAPTURE_TOLERANCE
     claims.append(
@@ -322,10 +363,12 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     return out
 
 
-def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict[str, Any]]) -> dict[str, Any]:
+    from ..model.limits import TIP_SPEED_LIMIT
     from ..motion.planners import bisection_plan, linear_plan
     from ..plots import plot_comparison, plot_plans
     from .comparison import compare_planners
+    from .figures import plot_planner_limits
 
     start, goal = np.zeros(3), np.array([10.0, 10.0, 10.0])
     lin, bis = linear_plan(start, goal, 100), bisection_plan(start, goal, 0.1)
@@ -347,9 +390,36 @@ def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             figures=["fig6_7_planners.png"], numbers={"count": bis.count, "final_error": bis.final_error},
         )
     )  # fmt: skip
-    table = compare_planners(robot, COMPARE_START, COMPARE_GOAL)
+    series: dict[str, dict[str, Any]] = {}
+    table = compare_planners(robot, COMPARE_START, COMPARE_GOAL, keep=series)
     plot_comparison(table, folder / "planner_comparison.png", "planners driving the real arm")
     by = {r["label"]: r for r in table}
+    plot_planner_limits(
+        series, {label: _round(row) for label, row in by.items()}, np.asarray(robot.model.effortLimit, float),
+        TIP_SPEED_LIMIT, folder / LIMITS_FIGURE,
+    )  # fmt: skip
+    effort = np.asarray(robot.model.effortLimit, float)
+    over = {
+        label: [
+            [j + 1, peak, float(effort[j])]
+            for j, peak in enumerate(row["peak_torque_per_joint_Nm"])
+            if peak > effort[j]
+        ]
+        for label, row in by.items()
+    }
+    over_text = "; ".join(
+        f"{label}: " + ", ".join(f"joint {j} {_round(peak):.4g} > {limit:g} N m" for j, peak, limit in found)
+        for label, found in over.items()
+        if found
+    )
+    for label in ("bisection, 1 s/point", "linear, 0.3 m/s", "bisection, 0.3 m/s", "smooth (ours)"):
+        row, s = by[label], series[label]
+        motions.append({
+            "claim": "ours-smooth" if label == "smooth (ours)" else "3.3-bisection-better",
+            "title": f"planner {label}: peak tip speed {_round(row['peak_tip_speed_m_s']):.3g} m/s, peak torque "
+            f"{_round(row['peak_torque_Nm']):.4g} N m", "t": s["t"], "q": s["q"], "target": s["goal"],
+            "points": s["points"] if label != "smooth (ours)" else None,
+        })  # fmt: skip
     ours = by["smooth (ours)"]
     bis_paper, bis_speed, lin_speed = by["bisection, 1 s/point"], by["bisection, 0.3 m/s"], by["linear, 0.3 m/s"]
     claims.append(
@@ -361,9 +431,12 @@ def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             f"step drives the tip at {bis_paper['peak_tip_speed_m_s']:.3g} m/s, over table 1's 0.3 m/s; timed to "
             f"respect 0.3 m/s it captures at {bis_speed['capture_time_s']:.3g} s against the line's "
             f"{lin_speed['capture_time_s']:.3g} s, with peak torques of {bis_speed['peak_torque_Nm']:.4g} and "
-            f"{lin_speed['peak_torque_Nm']:.4g} N m (both start and stop abruptly). The paper's own example, "
+            f"{lin_speed['peak_torque_Nm']:.4g} N m (both start and stop abruptly); "
+            f"{'over the URDF effort limits: ' + over_text if over_text else 'all within the URDF effort limits'}. "
+            "The paper's own example, "
             "(0,0,0) -> (10,10,10), is 14.4 m beyond the 3 m arm's reach",
-            figures=["planner_comparison.png"], numbers={"comparison": table},
+            figures=["planner_comparison.png", LIMITS_FIGURE],
+            numbers={"comparison": table, "over_effort_limits": {k: v for k, v in over.items() if v}},
         )
     )  # fmt: skip
     same_speed = [lin_speed, bis_speed]
@@ -382,7 +455,7 @@ def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             f"{bis_speed['peak_power_W']:.4g}), capture at {ours['capture_time_s']:.3g} s (line "
             f"{lin_speed['capture_time_s']:.3g} s, bisection {bis_speed['capture_time_s']:.3g} s; the line at 1 s per "
             f"point {by['linear, 1 s/point']['capture_time_s']:.3g} s), final error {ours['final_error_m']:.2g} m",
-            figures=["planner_comparison.png"], numbers=ours,
+            figures=["planner_comparison.png", LIMITS_FIGURE], numbers=ours,
         )
     )  # fmt: skip
     return {"comparison": table}
@@ -433,52 +506,118 @@ def _fixed_base_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any
     return found
 
 
-def reproduce(out_dir: str | Path = "reproduction") -> dict[str, Any]:
-    """Reproduce the paper into ``out_dir`` (``report.md``, ``report.json``, figures).
+def reproduce(out_dir: str | Path | None = DEFAULT_OUT, html: str | Path | None = None) -> dict[str, Any]:
+    """Reproduce the paper into ``out_dir`` (``report.md``, ``report.json``, figures) and/or the page ``html``.
 
     The folder is built in a temporary folder beside it and renamed into place at the end, so
     an interrupted run leaves no half-written report. An existing ``out_dir`` is replaced only
     when it is empty or an earlier reproduction holding nothing else; see
-    :mod:`spacearm_pin.reproduce.folder`.
+    :mod:`spacearm_pin.reproduce.folder`. With ``out_dir=None`` only the page is written (the
+    figures are drawn in a private temporary folder, removed at the end).
+
+    Args:
+        out_dir: the report folder, or ``None`` for none (then ``html`` is required).
+        html: the self-contained HTML page (:mod:`~spacearm_pin.reproduce.html_report`), written
+            atomically (inside :func:`~spacearm_pin.atomic.all_or_nothing` its rename waits for the
+            end of the block), or ``None`` for none.
 
     Returns:
-        The JSON report (``claims``, ``figures`` and every number).
+        The JSON report (``claims``, ``figures`` and every number), with ``out_dir`` and ``html``.
 
     Raises:
-        OutputError: ``out_dir`` cannot be used or written (checked before any work).
+        OutputError: ``out_dir`` or ``html`` cannot be used or written (checked before any work),
+            or ``html`` lies inside ``out_dir`` (the folder is replaced as a whole).
     """
+    import tempfile
+
+    from ..atomic import check_output
+
+    if out_dir is None and html is None:
+        raise ValueError("reproduce() needs out_dir or html")
     start = time.perf_counter()
-    target = resolve_target(out_dir)
+    target = resolve_target(out_dir) if out_dir is not None else None
+    if html is not None:
+        check_output(html, inputs=[robot_urdf()])
+        page = Path(os.path.realpath(html))
+        if target is not None and (page == target or target in page.parents):
+            raise OutputError(html, f"is the --out folder or inside it ({quote(os.fspath(target))}), which is "
+                              "replaced as a whole; write the page elsewhere")  # fmt: skip
     # what reads the URDF comes before anything is created: a URDF error leaves nothing
     robot = load_robot(with_visuals=False)
     claims: list[Claim] = []
     _model_claims(claims)
-    work = work_folder_name(target)
+    work = work_folder_name(target) if target is not None else None
     try:
-        create_work_folder(work)
+        if work is None:
+            work = Path(tempfile.mkdtemp(prefix="spacearm-reproduce-"))
+        else:
+            create_work_folder(work)
+        motions: list[dict[str, Any]] = []
         with at_once():  # the figures go straight into the work folder, which is swapped in as a whole
-            report = _build(work, robot, claims, out_dir, start)
+            report = _build(work, robot, claims, out_dir, start, motions, write_files=target is not None)
+        if html is not None:
+            _write_page(html, report, work, motions)
         raise_if_interrupted()  # a signal whose interrupt a library swallowed: no swap
-        swap_into_place(work, out_dir)
+        if target is not None and out_dir is not None:
+            swap_into_place(work, out_dir)
     except OutputError as exc:  # a figure that could not be written: name the folder asked for
-        shutil.rmtree(work, ignore_errors=True)
-        if exc.path == os.fspath(out_dir):
+        if work is not None:
+            shutil.rmtree(work, ignore_errors=True)
+        if out_dir is None or exc.path in (os.fspath(out_dir), "" if html is None else os.fspath(html)):
             raise
         raise OutputError(out_dir, exc.reason) from None
     except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
+        if work is not None:
+            shutil.rmtree(work, ignore_errors=True)
         raise
-    report["out_dir"] = str(out_dir)
+    if target is None:
+        shutil.rmtree(work, ignore_errors=True)
+    report["out_dir"] = None if out_dir is None else str(out_dir)
+    report["html"] = None if html is None else str(html)
     return report
 
 
-def _build(work: Path, robot, claims: list[Claim], out_dir: str | Path, start: float) -> dict[str, Any]:
-    """Run the other checks and write the figures, ``report.md`` and (last) ``report.json`` into ``work``."""
+def robot_urdf() -> Path:
+    """The arm's URDF (the reproduction's one input file)."""
+    from ..model.urdf_file import default_urdf_path
+
+    return Path(default_urdf_path())
+
+
+def _write_page(html: str | Path, report: dict[str, Any], folder: Path, motions: list[dict[str, Any]]) -> None:
+    """Render the HTML report (figures from ``folder``, the motions as 3-D scenes) and write it atomically."""
+    from ..atomic import write_text_atomic
+    from .html_report import render_page
+    from .scenes import build_scenes, share_library
+
+    began = time.perf_counter()
+    library, scenes = share_library(build_scenes(motions))
+    page = render_page(report, folder, scenes, library, _torques_note())
+    write_text_atomic(html, page)
+    report["html_seconds"] = time.perf_counter() - began
+    report["html_bytes"] = len(page.encode("utf-8"))
+
+
+def _build(
+    work: Path,
+    robot,
+    claims: list[Claim],
+    out_dir: str | Path | None,
+    start: float,
+    motions: list[dict[str, Any]],
+    *,
+    write_files: bool = True,
+) -> dict[str, Any]:
+    """Run the other checks and write the figures, ``report.md`` and (last) ``report.json`` into ``work``.
+
+    ``motions`` is filled with the motions to show in 3-D (see :func:`~spacearm_pin.reproduce.scenes.build_scenes`);
+    without ``write_files`` only the figures are written (the page is the report).
+    """
     results = {
         "dynamics": _dynamics_claims(claims, robot),
         "simulations": _sim_claims(claims, robot, work),
-        "inverse_problem": _inverse_claim(claims, robot, work),
-        "planners": _planner_claims(claims, robot, work),
+        "inverse_problem": _inverse_claim(claims, robot, work, motions),
+        "planners": _planner_claims(claims, robot, work, motions),
         "fixed_base": _fixed_base_claim(claims, robot, work),
     }
     report = {
@@ -489,13 +628,23 @@ def _build(work: Path, robot, claims: list[Claim], out_dir: str | Path, start: f
         "results": _round(results),
         "seconds": time.perf_counter() - start,
     }
+    if not write_files:
+        return report
     try:
         (work / "report.md").write_text(_markdown(claims, report), encoding="utf-8")
         report[FILES_KEY] = sorted({*os.listdir(work), REPORT_NAME})
         (work / REPORT_NAME).write_text(json.dumps(report, indent=2), encoding="utf-8")  # last: the mark
     except OSError as exc:
-        raise OutputError(out_dir, (exc.strerror or str(exc)).lower()) from None
+        raise OutputError(out_dir or work, (exc.strerror or str(exc)).lower()) from None
     return report
+
+
+def _torques_note() -> str:
+    return (
+        "Sec. 2.1 torques (not printed in the paper): "
+        + ", ".join(f"tau{k + 1} = {t:g} N m" for k, t in enumerate(SIM_TORQUES))
+        + f"; second initial pose q0 = {NONZERO_POSE.tolist()} rad."
+    )
 
 
 def _markdown(claims: list[Claim], report: dict[str, Any]) -> str:
@@ -515,19 +664,17 @@ def _markdown(claims: list[Claim], report: dict[str, Any]) -> str:
         for fig in dict.fromkeys(c.figures):
             lines.append(f"\n(figure `{fig}` above)" if fig in shown else f"\n![{fig}]({fig})")
             shown.add(fig)
-    lines += [
-        "",
-        "Sec. 2.1 torques (not printed in the paper): "
-        + ", ".join(f"tau{k + 1} = {t:g} N m" for k, t in enumerate(SIM_TORQUES))
-        + f"; second initial pose q0 = {NONZERO_POSE.tolist()} rad.",
-        "",
-    ]
+    lines += ["", _torques_note(), ""]
     return "\n".join(lines)
 
 
 def format_verdicts(report: dict[str, Any]) -> str:
     """Short terminal summary: one line per claim."""
     width = max(len(c["verdict"]) for c in report["claims"])
-    lines = [f"reproduction written to {report['out_dir']}/ (report.md, report.json, figures)"]
+    lines = []
+    if report.get("out_dir") is not None:
+        lines.append(f"reproduction written to {report['out_dir']}/ (report.md, report.json, figures)")
+    if report.get("html") is not None:
+        lines.append(f"report page written to {report['html']} ({report['html_bytes'] / 1e6:.1f} MB, self-contained)")
     lines += [f"  {c['verdict']:<{width}}  {c['section']:<9} {c['claim']}" for c in report["claims"]]
     return "\n".join(lines)
