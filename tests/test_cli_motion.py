@@ -147,33 +147,6 @@ def test_torques_missing_file_and_folder(capsys, tmp_path):
     _one_line(*run(capsys, "torques", waypoints, "--out", tmp_path / "no" / "p.csv"), "does not exist")
 
 
-def test_reproduce(capsys, tmp_path):
-    out = tmp_path / "repro"
-    code, text, _ = run(capsys, "reproduce", "--out", out)
-    assert code == 0 and "refuted" in text
-    report = json.loads((out / "report.json").read_text())
-    verdicts = {c["id"]: c["verdict"] for c in report["claims"]}
-    assert verdicts["eq7"] == "refuted" and verdicts["eq6"] == "confirmed with caveats"
-    assert verdicts["table2-inertia"] == "refuted" and verdicts["3.3-linear"] == "confirmed"
-    assert verdicts["ours-smooth"] == "confirmed" and verdicts["table1-totals"] == "confirmed"
-    fixed = next(c for c in report["claims"] if c["id"] == "fixed-base")
-    assert fixed["verdict"] == "refuted" and "fixed_base_sweep.png" in fixed["figures"]
-    default = fixed["numbers"]["default"]["sec. 2.2 quintic"]
-    assert default["fixed_base_miss_m"] < 1e-9 < 0.05 < default["miss_m"]  # the plan is exact, the satellite moves
-    assert all(m is None or m > 2500.0 for m in fixed["numbers"]["smallest_mass_kg"].values())
-    sweep = fixed["numbers"]["sweep"]
-    misses = np.array(sweep["sec. 2.2 quintic"])
-    assert np.all(np.diff(misses) < 0)  # a heavier satellite moves less
-    assert fixed["numbers"]["tracked_inertial"]["miss_m"] < 1e-6  # tracked in the inertial frame, it captures
-    assert set(verdicts.values()) <= {"confirmed", "refuted", "confirmed with caveats"}
-    markdown = (out / "report.md").read_text()
-    for claim in report["claims"]:
-        for fig in claim["figures"]:
-            assert (out / fig).read_bytes()[:4] == b"\x89PNG" and f"]({fig})" in markdown
-    assert report["seconds"] < 60
-    _no_files_but(tmp_path, "repro")
-
-
 def test_reproduce_bad_folder(capsys, tmp_path):
     _one_line(*run(capsys, "reproduce", "--out", tmp_path / "a" / "b"), "does not exist")
 

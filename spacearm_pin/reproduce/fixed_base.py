@@ -60,6 +60,18 @@ def inertial_miss(floating, motion: JointMotion, duration: float, goal: np.ndarr
     }
 
 
+def floating_rows(floating, motion: JointMotion, duration: float, rate: float = 30.0):
+    """A joint motion with the satellite free: times [s] (N,), joint angles [rad] (N, 3), base poses (N, 7).
+
+    The base pose is base_link's origin [m] and quaternion (qx, qy, qz, qw) in the inertial frame, as
+    :func:`inertial_miss` integrates it, at ``rate`` rows per second.
+    """
+    t = np.linspace(0.0, duration, max(2, int(np.ceil(duration * rate)) + 1))
+    q, qd = motion(t)
+    rows = BaseReaction(floating, motion).advance(t, q, qd)
+    return t, q, rows[:, :7]
+
+
 def _knot_motion(t_knots: np.ndarray, q_knots: np.ndarray) -> JointMotion:
     knots = waypoint_derivatives(t_knots, q_knots)  # once: the attitude integration asks for many times
 

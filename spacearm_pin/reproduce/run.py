@@ -461,10 +461,10 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
     return {"comparison": table}
 
 
-def _fixed_base_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+def _fixed_base_claim(claims: list[Claim], robot, folder: Path, shown: list[dict[str, Any]]) -> dict[str, Any]:
     from ..model.floating import DEFAULT_SATELLITE_MASS, load_floating_robot
     from ..plots import plot_mass_sweep
-    from .fixed_base import fixed_base_check, paper_motions, tracked_miss
+    from .fixed_base import fixed_base_check, floating_rows, paper_motions, tracked_miss
 
     motions = paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL)
     found = fixed_base_check(robot, motions)
@@ -477,6 +477,13 @@ def _fixed_base_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any
         "the fixed-base plans on a free satellite", tolerance=CAPTURE_TOLERANCE, default=DEFAULT_SATELLITE_MASS,
     )  # fmt: skip
     default = found["default"]
+    name = "sec. 2.2 quintic"
+    t, q, base = floating_rows(load_floating_robot(with_visuals=False), *motions[name][:2])
+    shown.append({
+        "claim": "fixed-base", "title": f"{name} plan with the {DEFAULT_SATELLITE_MASS:g} kg satellite free: it turns "
+        f"{np.degrees(_round(default[name]['max_rotation_rad'])):.3g} deg, the tool misses the target by "
+        f"{_round(default[name]['miss_m']):.3g} m", "t": t, "q": q, "target": INVERSE_TARGET, "base_pose": base,
+    })  # fmt: skip
     holds = all(r["miss_m"] <= CAPTURE_TOLERANCE for r in default.values())
     worst = max(default, key=lambda name: default[name]["miss_m"])
     parts = "; ".join(
@@ -538,6 +545,7 @@ def reproduce(out_dir: str | Path | None = DEFAULT_OUT, html: str | Path | None 
     target = resolve_target(out_dir) if out_dir is not None else None
     if html is not None:
         check_output(html, inputs=[robot_urdf()])
+        _check_reader(html)
         page = Path(os.path.realpath(html))
         if target is not None and (page == target or target in page.parents):
             raise OutputError(html, f"is the --out folder or inside it ({quote(os.fspath(target))}), which is "
@@ -575,6 +583,20 @@ def reproduce(out_dir: str | Path | None = DEFAULT_OUT, html: str | Path | None 
     report["out_dir"] = None if out_dir is None else str(out_dir)
     report["html"] = None if html is None else str(html)
     return report
+
+
+def _check_reader(path: str | Path) -> None:
+    """Refuse a FIFO that nobody reads now, before the work (writing to it would fail at the end)."""
+    import errno
+    import stat
+
+    try:
+        if not stat.S_ISFIFO(os.stat(path).st_mode):
+            return
+        os.close(os.open(path, os.O_WRONLY | os.O_NONBLOCK))
+    except OSError as exc:
+        if exc.errno == errno.ENXIO:
+            raise OutputError(path, "is a FIFO that nobody reads") from None
 
 
 def robot_urdf() -> Path:
@@ -618,7 +640,7 @@ def _build(
         "simulations": _sim_claims(claims, robot, work),
         "inverse_problem": _inverse_claim(claims, robot, work, motions),
         "planners": _planner_claims(claims, robot, work, motions),
-        "fixed_base": _fixed_base_claim(claims, robot, work),
+        "fixed_base": _fixed_base_claim(claims, robot, work, motions),
     }
     report = {
         MARK_KEY: MARK_VALUE,

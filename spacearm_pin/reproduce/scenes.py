@@ -52,7 +52,9 @@ def build_scenes(motions: list[dict[str, Any]]) -> list[Scene]:
 
     Args:
         motions: each with ``claim``, ``title``, ``t`` [s] (N,), ``q`` [rad] (N, 3), ``target``
-            [m] (3,) in the base frame, optionally ``points`` [m] (K, 3), planner points to mark.
+            [m] (3,) in the base frame, optionally ``points`` [m] (K, 3), planner points to mark, and
+            ``base_pose`` (N, 7): the satellite free, base_link's pose in the inertial frame (then
+            ``target`` is in the inertial frame).
 
     Returns:
         One :class:`Scene` per motion, in order.
@@ -61,6 +63,7 @@ def build_scenes(motions: list[dict[str, Any]]) -> list[Scene]:
     from ..viewer.scene import Motion, static_html
 
     robot = load_robot(with_visuals=True)
+    floating = None
     scenes = []
     for m in motions:
         points = m.get("points")
@@ -70,9 +73,15 @@ def build_scenes(motions: list[dict[str, Any]]) -> list[Scene]:
             np.zeros((0, 3)),
             np.zeros((0, 3)) if points is None else np.asarray(points, float),
             np.asarray(m["target"], float),
+            None if m.get("base_pose") is None else np.asarray(m["base_pose"], float),
         )
+        if motion.base_pose is not None and floating is None:
+            from ..model.floating import load_floating_robot
+
+            floating = load_floating_robot(with_visuals=True)
         frames = len(motion.frame_times()[0])
-        scenes.append(Scene(m["claim"], m["title"], static_html(robot, motion), frames))
+        page = static_html(robot, motion, floating=floating if motion.base_pose is not None else None)
+        scenes.append(Scene(m["claim"], m["title"], page, frames))
     return scenes
 
 

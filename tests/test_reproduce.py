@@ -1,0 +1,303 @@
+"""``spacearm reproduce``: the report folder, its figures, the HTML page and the output rules.
+
+Two reproductions run once for the module, side by side: ``--out rep`` under umask 022 (the
+folder, as the quick start makes it) and ``--html page.html`` alone under umask 077 (only
+the page). The page's verdicts are checked against the folder's ``report.json``; the
+figures' annotations (written into each PNG by ``reproduce/figures.py``) against the numbers
+of ``report.json``.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import re
+import stat
+import subprocess
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spacearm_pin.model.urdf_file import default_urdf_path
+from spacearm_pin.reproduce.figures import read_annotations
+
+from .hostile import assert_no_temporaries, assert_one_line_error, run_cli, snapshot, start_cli
+
+#: Seconds a reproduction may take here (about 20 s alone, 30 s side by side on 2 idle cores).
+RUN_TIMEOUT = 600
+#: Largest acceptable page [bytes] (measured: about 4.3 MB).
+MAX_PAGE_BYTES = 8_000_000
+#: PNG signature.
+PNG = b"\x89PNG\r\n\x1a\n"
+VERDICTS = {"confirmed", "refuted", "confirmed with caveats"}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """The folder run (umask 022) and the page-only run (umask 077), side by side."""
+    folder_cwd, page_cwd = tmp_path_factory.mktemp("folder_run"), tmp_path_factory.mktemp("page_run")
+    tmp = tmp_path_factory.mktemp("page_tmpdir")  # the page-only run's private work folder goes here
+    procs = {
+        "folder": start_cli(["reproduce", "--out", "rep"], cwd=folder_cwd, umask=0o022),
+        "page": start_cli(["reproduce", "--html", "page.html"], cwd=page_cwd, umask=0o077, env={"TMPDIR": str(tmp)}),
+    }
+    done = {}
+    for name, proc in procs.items():
+        try:
+            out, err = proc.communicate(timeout=RUN_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            for p in procs.values():
+                p.kill()
+            raise
+        done[name] = (proc.returncode, out, err)
+    return {"folder": folder_cwd, "page": page_cwd, "tmpdir": tmp, "results": done}
+
+
+@pytest.fixture(scope="module")
+def report(runs):
+    return json.loads((runs["folder"] / "rep" / "report.json").read_text())
+
+
+def _claim(report, claim_id):
+    return next(c for c in report["claims"] if c["id"] == claim_id)
+
+
+def test_runs_succeed_and_say_what_they_wrote(runs):
+    for name, (code, _out, err) in runs["results"].items():
+        assert code == 0 and err == "", (name, code, err)
+    assert "reproduction written to rep/" in runs["results"]["folder"][1]
+    assert "report page written to page.html" in runs["results"]["page"][1]
+
+
+def test_verdicts_and_numbers(report):
+    verdicts = {c["id"]: c["verdict"] for c in report["claims"]}
+    assert set(verdicts.values()) <= VERDICTS
+    assert verdicts["eq7"] == "refuted" and verdicts["eq6"] == "confirmed with caveats"
+    assert verdicts["table2-inertia"] == "refuted" and verdicts["3.3-linear"] == "confirmed"
+    assert verdicts["ours-smooth"] == "confirmed" and verdicts["table1-totals"] == "confirmed"
+    fixed = _claim(report, "fixed-base")
+    assert fixed["verdict"] == "refuted" and "fixed_base_sweep.png" in fixed["figures"]
+    default = fixed["numbers"]["default"]["sec. 2.2 quintic"]
+    assert default["fixed_base_miss_m"] < 1e-9 < 0.05 < default["miss_m"]  # the plan is exact, the satellite moves
+    assert all(m is None or m > 2500.0 for m in fixed["numbers"]["smallest_mass_kg"].values())
+    misses = np.array(fixed["numbers"]["sweep"]["sec. 2.2 quintic"])
+    assert np.all(np.diff(misses) < 0)  # a heavier satellite moves less
+    assert fixed["numbers"]["tracked_inertial"]["miss_m"] < 1e-6  # tracked in the inertial frame, it captures
+    inverse = _claim(report, "2.2")["numbers"]["quintic"]
+    assert inverse["final_error_m_rnea_torques"] < 1e-4 and 0.5 < inverse["final_error_m_paper_torques"] < 1.0
+    spin = _claim(report, "2.1.2")["numbers"]
+    assert spin["qd1_relative_change_spinning"] > 0.05 and spin["momentum_relative_change_spinning"] < 1e-6
+
+
+def test_every_figure_is_a_png_in_the_folder_and_in_report_md(runs, report):
+    folder = runs["folder"] / "rep"
+    markdown = (folder / "report.md").read_text()
+    for claim in report["claims"]:
+        if claim["verdict"] == "refuted" and claim["id"] not in ("table2-inertia", "eq5", "eq7"):
+            assert claim["figures"], f"refuted claim {claim['id']} has no figure"
+        for fig in claim["figures"]:
+            data = (folder / fig).read_bytes()
+            assert data.startswith(PNG) and len(data) > 10_000 and fig in report["files"]
+            assert f"]({fig})" in markdown or f"`{fig}`" in markdown
+    expected = {
+        "2.1-validates-model": "fig2_4_paper_vs_aba.png", "2.2": "fig5_miss_at_target.png",
+        "2.1.2": "fig3_qd1_spinning.png", "3.3-bisection-better": "planner_limits.png",
+        "ours-smooth": "planner_limits.png", "fixed-base": "fixed_base_sweep.png",
+    }  # fmt: skip
+    for claim_id, fig in expected.items():
+        assert fig in _claim(report, claim_id)["figures"]
+    assert sorted(os.listdir(folder)) == sorted(report["files"])
+
+
+def _number(texts: list[str], pattern: str) -> list[float]:
+    found = [float(m.group(1)) for t in texts for m in [re.search(pattern, t)] if m]
+    assert found, (pattern, texts)
+    return found
+
+
+def _same(shown: float, value: float, digits: int = 3) -> bool:
+    return shown == float(f"{value:.{digits}g}")
+
+
+def test_annotated_numbers_are_those_of_report_json(runs, report):
+    folder = runs["folder"] / "rep"
+    inverse = _claim(report, "2.2")["numbers"]["quintic"]
+    texts = read_annotations(folder / "fig5_miss_at_target.png")
+    misses = _number(texts, r"miss ([0-9.e+-]+) m")
+    paper, rnea = max(misses), min(misses)
+    assert _same(paper, inverse["final_error_m_paper_torques"]) and _same(rnea, inverse["final_error_m_rnea_torques"])
+    differences = _claim(report, "2.1-validates-model")["numbers"]
+    shown = _number(read_annotations(folder / "fig2_4_paper_vs_aba.png"), r"max \|diff\| ([0-9.e+-]+) rad")
+    assert len(shown) == len(differences) == 6
+    assert max(shown) == float(f"{max(differences.values()):.3g}") and max(shown) > 0.1  # the ~0.2 rad
+    spin = _claim(report, "2.1.2")["numbers"]["qd1_relative_change_spinning"]
+    assert _same(_number(read_annotations(folder / "fig3_qd1_spinning.png"), r"up to ([0-9.]+) %")[0], 100 * spin)
+    rows = {r["label"]: r for r in _claim(report, "3.3-bisection-better")["numbers"]["comparison"]}
+    limits = read_annotations(folder / "planner_limits.png")
+    breach = _number(limits, r"1 s/point: peak ([0-9.]+) m/s")[0]
+    assert _same(breach, rows["bisection, 1 s/point"]["peak_tip_speed_m_s"]) and breach > 0.3
+    over = _claim(report, "3.3-bisection-better")["numbers"]["over_effort_limits"]
+    drawn = sorted(_number(limits, r"^([0-9.]+) > "))
+    assert drawn == sorted(float(f"{peak:.4g}") for found in over.values() for _, peak, _ in found)
+
+
+def test_folder_and_files_get_ordinary_modes_under_umask_022(runs, report):
+    folder = runs["folder"] / "rep"
+    assert stat.S_IMODE(os.stat(folder).st_mode) == 0o755
+    assert {stat.S_IMODE(os.stat(folder / n).st_mode) for n in report["files"]} == {0o644}
+
+
+def test_page_only_run_writes_only_the_page_mode_0600_under_umask_077(runs):
+    assert os.listdir(runs["page"]) == ["page.html"]  # no reproduction/ folder, no temporary
+    assert os.listdir(runs["tmpdir"]) == []  # the private work folder is gone
+    assert stat.S_IMODE(os.stat(runs["page"] / "page.html").st_mode) == 0o600
+
+
+class _Page(HTMLParser):
+    """Every tag with its attributes, the text of table cells and of ``<script>`` elements."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tags: list[tuple[str, dict[str, str | None]]] = []
+        self.rows: list[list[str]] = []
+        self.scripts: list[tuple[dict[str, str | None], str]] = []
+        self._cell: list[str] | None = None
+        self._script: dict[str, str | None] | None = None
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append((tag, dict(attrs)))
+        if tag == "tr":
+            self.rows.append([])
+        elif tag == "td":
+            self._cell = []
+        elif tag == "script":
+            self._script = dict(attrs)
+            self.scripts.append((self._script, ""))
+
+    def handle_endtag(self, tag):
+        if tag == "td" and self._cell is not None:
+            self.rows[-1].append("".join(self._cell).strip())
+            self._cell = None
+        elif tag == "script":
+            self._script = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
+        if self._script is not None:
+            attrs, text = self.scripts[-1]
+            self.scripts[-1] = (attrs, text + data)
+
+
+def _parse(text: str) -> _Page:
+    page = _Page()
+    page.feed(text)
+    page.close()
+    return page
+
+
+def _outside_references(page: _Page, where: str) -> list[str]:
+    """``src``/``href``/``action`` values that leave the document (anything but ``#...`` and ``data:``)."""
+    bad = []
+    for tag, attrs in page.tags:
+        for key in ("src", "href", "action", "poster", "data"):
+            value = (attrs.get(key) or "").strip()
+            if value and not value.startswith(("#", "data:")):
+                bad.append(f"{where}: <{tag} {key}={value[:60]!r}>")
+    return bad
+
+
+@pytest.fixture(scope="module")
+def page(runs):
+    return (runs["page"] / "page.html").read_text(encoding="utf-8")
+
+
+def test_page_holds_every_verdict_figure_and_scene_and_nothing_from_outside(page, report):
+    parsed = _parse(page)
+    table = {row[0]: row[2] for row in parsed.rows if len(row) == 3}
+    assert {c["claim"]: c["verdict"] for c in report["claims"]} == table  # the folder run's report.json
+    images = [attrs["src"] for tag, attrs in parsed.tags if tag == "img"]
+    figures = {f for c in report["claims"] for f in c["figures"]}
+    assert len(images) == len(figures)
+    for src in images:
+        assert src.startswith("data:image/png;base64,") and base64.b64decode(src.split(",", 1)[1]).startswith(PNG)
+    frames = [attrs for tag, attrs in parsed.tags if tag == "iframe"]
+    titles = " | ".join(str(a.get("title")) for a in frames)
+    assert len(frames) >= 3 and titles.count("sec. 2.2") == 2 and "smooth (ours)" in titles, titles
+    bad = _outside_references(parsed, "page")
+    for k, attrs in enumerate(frames):
+        inner = attrs["srcdoc"] or ""
+        assert "MeshCat.Viewer" in inner and "handle_command_bytearray" in inner  # a meshcat scene each
+        bad += _outside_references(_parse(inner), f"scene {k}")
+        assert not re.search(r"""fetch\(\s*["'](?!data:)""", inner)
+    assert bad == []
+    assert not re.search(r"(?i)url\(\s*['\"]?(https?:|//)", page) and "<link" not in page
+    library = [text for attrs, text in parsed.scripts if attrs.get("id") == "meshcat-library"]
+    assert len(library) == 1 and "MeshCat" in library[0]
+    embedded = [text for attrs, text in parsed.scripts if attrs.get("id") == "report-json"]
+    claims = json.loads(embedded[0].replace("<\\/", "</"))["claims"]
+    assert [(c["id"], c["verdict"]) for c in claims] == [(c["id"], c["verdict"]) for c in report["claims"]]
+    assert len(page.encode("utf-8")) < MAX_PAGE_BYTES
+
+
+def test_page_states_the_miss_of_report_json(page, report):
+    miss = _claim(report, "2.2")["numbers"]["quintic"]["final_error_m_paper_torques"]
+    assert f"tool ends {miss:.3g} m from the target" in page
+
+
+# --- bad --html paths: one line, exit 2, nothing left, before any work --------------------------
+
+
+@pytest.fixture
+def work(tmp_path):
+    (tmp_path / "folder").mkdir()
+    return tmp_path
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["--html", ""], "empty name"),
+        (["--html", "missing/page.html"], "does not exist"),
+        (["--html", "folder"], "is a folder"),
+        (["--html", "folder/"], "expected a file name"),
+        (["--out", "rep", "--html", "rep/page.html"], "does not exist"),
+        (["--out", "rep", "--html", "rep"], "is the --out folder"),
+        (["--out", "folder", "--html", "folder/sub.html"], "inside it"),
+        (["--html", str(default_urdf_path())], "input file"),
+    ],
+)
+def test_bad_html_paths_exit_2_and_leave_nothing(work, argv, fragment):
+    before = snapshot(work)
+    urdf = default_urdf_path().read_bytes()
+    assert_one_line_error(run_cli(["reproduce", *argv], cwd=work), 2, fragment)
+    assert snapshot(work) == before and default_urdf_path().read_bytes() == urdf
+    assert_no_temporaries(work)
+
+
+def test_html_into_a_fifo_nobody_reads_is_refused(work):
+    os.mkfifo(work / "fifo")
+    before = snapshot(work)
+    assert_one_line_error(run_cli(["reproduce", "--html", "fifo"], cwd=work, timeout=120), 2, "nobody reads")
+    assert snapshot(work) == before
+
+
+def test_help_says_how_html_and_out_relate():
+    out = run_cli(["reproduce", "--help"]).stdout
+    assert "--html" in out and "without --out, only" in " ".join(out.split())
+
+
+def test_read_annotations_of_another_png_is_empty(tmp_path):
+    path = Path(tmp_path / "x.png")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    fig.savefig(path)
+    plt.close(fig)
+    assert read_annotations(path) == []
