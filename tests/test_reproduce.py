@@ -226,7 +226,8 @@ def test_page_holds_every_verdict_figure_and_scene_and_nothing_from_outside(page
         assert src.startswith("data:image/png;base64,") and base64.b64decode(src.split(",", 1)[1]).startswith(PNG)
     frames = [attrs for tag, attrs in parsed.tags if tag == "iframe"]
     titles = " | ".join(str(a.get("title")) for a in frames)
-    assert len(frames) >= 3 and titles.count("sec. 2.2") == 2 and "smooth (ours)" in titles, titles
+    assert len(frames) == 7 and titles.count("sec. 2.2, quintic plan,") == 2, titles  # RNEA and eqs. (6)-(8)
+    assert titles.count("planner ") == 4 and "smooth (ours)" in titles and "satellite free" in titles, titles
     bad = _outside_references(parsed, "page")
     for k, attrs in enumerate(frames):
         inner = attrs["srcdoc"] or ""
