@@ -627,7 +627,7 @@ def cmd_torques(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``spacearm reproduce``: sections 2 and 3 of the paper and the verification, with verdicts."""
-    from .reproduce.run import DEFAULT_OUT, format_verdicts, reproduce, robot_urdf
+    from .reproduce.output import DEFAULT_OUT, format_verdicts, reproduce, robot_urdf
 
     # --html alone writes only the page; --out (or neither option) writes the folder
     out = args.out if args.out is not None else (None if args.html is not None else DEFAULT_OUT)

@@ -2,6 +2,6 @@
 
 from __future__ import annotations
 
-from .run import format_verdicts, reproduce
+from .output import format_verdicts, reproduce
 
 __all__ = ["format_verdicts", "reproduce"]

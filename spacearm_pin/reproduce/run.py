@@ -1,10 +1,11 @@
-"""``spacearm reproduce``: the paper end to end, with a verdict per claim.
+"""The paper's claims, each checked, with a verdict and the figures it rests on.
 
 Runs the model checks, the dynamics verification of eqs. (5)-(8), the simulations of sec. 2.1
 (at the paper's zero initial pose and at a non-zero one), the inverse problem of sec. 2.2,
-the planners of sec. 3 and the comparison on the real arm; writes ``DIR/report.md`` with PNG
-figures and ``DIR/report.json`` with every figure and a verdict per claim:
-``confirmed``, ``refuted`` or ``confirmed with caveats``.
+the planners of sec. 3, the comparison on the real arm and the fixed-base check; draws the
+figures into a folder and collects the motions to show in 3-D. Verdicts: ``confirmed``,
+``refuted`` or ``confirmed with caveats``. :mod:`~spacearm_pin.reproduce.output` writes the
+report.
 
 The paper prints no torque magnitudes for sec. 2.1; the ones used here (10, 2 and 0.5 N m)
 keep the motions of 5 s within the joint ranges or close to them, and are stated in the report.
@@ -12,10 +13,6 @@ keep the motions of 5 s within the joint ranges or close to them, and are stated
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,31 +20,17 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..atomic import OutputError, at_once
 from ..dynamics import paper_inverse_dynamics, paper_kinetic_energy
-from ..interrupts import raise_if_interrupted
 from ..model.arm import ArmParams
 from ..model.batch import BatchRnea
 from ..model.inertia import check_inertias
 from ..model.limits import CAPTURE_TOLERANCE
 from ..model.params import read_urdf_params
-from ..model.robot import load_robot
 from ..motion.kinematics import ArmKinematics
 from ..motion.simulate import simulate
 from ..motion.trajectory import point_to_point, sample_times
-from ..text import quote
 from ..verify.builtin import builtin_model
 from ..verify.harness import verify_dynamics
-from .folder import (
-    FILES_KEY,
-    MARK_KEY,
-    MARK_VALUE,
-    REPORT_NAME,
-    create_work_folder,
-    resolve_target,
-    swap_into_place,
-    work_folder_name,
-)
 
 CONFIRMED, REFUTED, CAVEATS = "confirmed", "refuted", "confirmed with caveats"
 #: Torques [N m] of the one-joint simulations of sec. 2.1 (not printed in the paper).
@@ -68,8 +51,6 @@ INVERSE_TARGET, INVERSE_DURATION = np.array([2.0, 0.8, 0.9]), 10.0
 VERIFY_SAMPLES = 2000
 #: Start configuration [rad] and goal [m] of the planner comparison on the real arm.
 COMPARE_START, COMPARE_GOAL = np.array([0.0, 0.3, -0.4]), np.array([2.0, 0.9, 0.8])
-#: The report folder when neither --out nor --html is given.
-DEFAULT_OUT = "reproduction"
 #: Figures of the refutations (reproduce/figures.py).
 PAPER_SIM_FIGURE, SPIN_FIGURE = "fig2_4_paper_vs_aba.png", "fig3_qd1_spinning.png"
 MISS_FIGURE, LIMITS_FIGURE = "fig5_miss_at_target.png", "planner_limits.png"
@@ -88,17 +69,19 @@ class Claim:
     numbers: dict[str, Any] = field(default_factory=dict)
 
 
-def _round(x: Any) -> Any:
+def rounded(x: Any) -> Any:
+    """``x`` with every float rounded to 6 significant digits (as written to ``report.json``)."""
     if isinstance(x, float):
         return float(f"{x:.6g}")
     if isinstance(x, dict):
-        return {k: _round(v) for k, v in x.items()}
+        return {k: rounded(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [_round(v) for v in x]
+        return [rounded(v) for v in x]
     return x
 
 
-def _model_claims(claims: list[Claim]) -> None:
+def model_claims(claims: list[Claim]) -> None:
+    """Check table 1's totals and table 2's tensors (from the URDF alone: before any output is created)."""
     params = read_urdf_params()
     claims.append(
         Claim(
@@ -242,7 +225,7 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     momentum = np.array([pin.crba(model, data, q)[0] @ v for q, v in zip(spinning.q, spinning.qd, strict=True)])
     momentum_change = float(np.max(np.abs(momentum - momentum[0])) / abs(momentum[0]))
     plot_spin(
-        spinning.t, spinning.qd[:, 0], SPIN_RATE, _round(spin_change), momentum, folder / SPIN_FIGURE,
+        spinning.t, spinning.qd[:, 0], SPIN_RATE, rounded(spin_change), momentum, folder / SPIN_FIGURE,
         f"sec. 2.1.2 caveat: tau2 = {SIM_TORQUES[1]:g} N m from q = 0 with qd1 = {SPIN_RATE:g} rad/s:\nqd1 is not "
         "constant (as claimed), the angular momentum about z is",
     )  # fmt: skip
@@ -278,7 +261,7 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     )  # fmt: skip
     worst = max(runs.values(), key=lambda r: r["paper_model_max_angle_difference_rad"])
     differences = {k: r["paper_model_max_angle_difference_rad"] for k, r in runs.items()}
-    plot_paper_vs_aba(series, _round(differences), folder / PAPER_SIM_FIGURE)
+    plot_paper_vs_aba(series, rounded(differences), folder / PAPER_SIM_FIGURE)
     claims.append(
         Claim(
             "2.1-validates-model", "2", "the simulations of sec. 2.1 verify the accuracy of the dynamic model",
@@ -331,18 +314,18 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path, motions: list[dict[
             "figure": fig,
         }
     labels = {"pinocchio": "RNEA torques", "paper": "eqs. (6)-(8) torques"}
-    rounded, sims = _round(out["quintic"]), kept["quintic"]
+    shown, sims = rounded(out["quintic"]), kept["quintic"]
     plot_inverse_miss(
         sims["pinocchio"].t, {labels[n]: kin.tool_position(sims[n].q) for n in labels},
-        {labels["pinocchio"]: rounded["final_error_m_rnea_torques"],
-         labels["paper"]: rounded["final_error_m_paper_torques"]},
+        {labels["pinocchio"]: shown["final_error_m_rnea_torques"],
+         labels["paper"]: shown["final_error_m_paper_torques"]},
         INVERSE_TARGET, CAPTURE_TOLERANCE, folder / MISS_FIGURE,
     )  # fmt: skip
     figures.append(MISS_FIGURE)
     for name, miss in (("pinocchio", "final_error_m_rnea_torques"), ("paper", "final_error_m_paper_torques")):
         motions.append({
             "claim": "2.2", "title": f"sec. 2.2, quintic plan, {labels[name]} open loop: tool ends "
-            f"{rounded[miss]:.3g} m from the target", "t": sims[name].t, "q": sims[name].q, "target": INVERSE_TARGET,
+            f"{shown[miss]:.3g} m from the target", "t": sims[name].t, "q": sims[name].q, "target": INVERSE_TARGET,
         })  # fmt: skip
     ok = out["quintic"]["final_error_m_rnea_torques"] <= CAPTURE_TOLERANCE
     paper_ok = out["quintic"]["final_error_m_paper_torques"] <= CAPTURE_TOLERANCE
@@ -395,7 +378,7 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
     plot_comparison(table, folder / "planner_comparison.png", "planners driving the real arm")
     by = {r["label"]: r for r in table}
     plot_planner_limits(
-        series, {label: _round(row) for label, row in by.items()}, np.asarray(robot.model.effortLimit, float),
+        series, {label: rounded(row) for label, row in by.items()}, np.asarray(robot.model.effortLimit, float),
         TIP_SPEED_LIMIT, folder / LIMITS_FIGURE,
     )  # fmt: skip
     effort = np.asarray(robot.model.effortLimit, float)
@@ -408,7 +391,7 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
         for label, row in by.items()
     }
     over_text = "; ".join(
-        f"{label}: " + ", ".join(f"joint {j} {_round(peak):.4g} > {limit:g} N m" for j, peak, limit in found)
+        f"{label}: " + ", ".join(f"joint {j} {rounded(peak):.4g} > {limit:g} N m" for j, peak, limit in found)
         for label, found in over.items()
         if found
     )
@@ -416,8 +399,8 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
         row, s = by[label], series[label]
         motions.append({
             "claim": "ours-smooth" if label == "smooth (ours)" else "3.3-bisection-better",
-            "title": f"planner {label}: peak tip speed {_round(row['peak_tip_speed_m_s']):.3g} m/s, peak torque "
-            f"{_round(row['peak_torque_Nm']):.4g} N m", "t": s["t"], "q": s["q"], "target": s["goal"],
+            "title": f"planner {label}: peak tip speed {rounded(row['peak_tip_speed_m_s']):.3g} m/s, peak torque "
+            f"{rounded(row['peak_torque_Nm']):.4g} N m", "t": s["t"], "q": s["q"], "target": s["goal"],
             "points": s["points"] if label != "smooth (ours)" else None,
         })  # fmt: skip
     ours = by["smooth (ours)"]
@@ -481,8 +464,8 @@ def _fixed_base_claim(claims: list[Claim], robot, folder: Path, shown: list[dict
     t, q, base = floating_rows(load_floating_robot(with_visuals=False), *motions[name][:2])
     shown.append({
         "claim": "fixed-base", "title": f"{name} plan with the {DEFAULT_SATELLITE_MASS:g} kg satellite free: it turns "
-        f"{np.degrees(_round(default[name]['max_rotation_rad'])):.3g} deg, the tool misses the target by "
-        f"{_round(default[name]['miss_m']):.3g} m", "t": t, "q": q, "target": INVERSE_TARGET, "base_pose": base,
+        f"{np.degrees(rounded(default[name]['max_rotation_rad'])):.3g} deg, the tool misses the target by "
+        f"{rounded(default[name]['miss_m']):.3g} m", "t": t, "q": q, "target": INVERSE_TARGET, "base_pose": base,
     })  # fmt: skip
     holds = all(r["miss_m"] <= CAPTURE_TOLERANCE for r in default.values())
     worst = max(default, key=lambda name: default[name]["miss_m"])
@@ -513,190 +496,23 @@ def _fixed_base_claim(claims: list[Claim], robot, folder: Path, shown: list[dict
     return found
 
 
-def reproduce(out_dir: str | Path | None = DEFAULT_OUT, html: str | Path | None = None) -> dict[str, Any]:
-    """Reproduce the paper into ``out_dir`` (``report.md``, ``report.json``, figures) and/or the page ``html``.
-
-    The folder is built in a temporary folder beside it and renamed into place at the end, so
-    an interrupted run leaves no half-written report. An existing ``out_dir`` is replaced only
-    when it is empty or an earlier reproduction holding nothing else; see
-    :mod:`spacearm_pin.reproduce.folder`. With ``out_dir=None`` only the page is written (the
-    figures are drawn in a private temporary folder, removed at the end).
+def run_claims(work: Path, robot, claims: list[Claim], motions: list[dict[str, Any]]) -> dict[str, Any]:
+    """Check the claims after the model's (verification, simulations, sec. 2.2, planners, fixed base).
 
     Args:
-        out_dir: the report folder, or ``None`` for none (then ``html`` is required).
-        html: the self-contained HTML page (:mod:`~spacearm_pin.reproduce.html_report`), written
-            atomically (inside :func:`~spacearm_pin.atomic.all_or_nothing` its rename waits for the
-            end of the block), or ``None`` for none.
+        work: the folder the figures are written into.
+        robot: the arm (fixed base, zero gravity).
+        claims: appended to, one :class:`Claim` per claim.
+        motions: appended to, the motions to show in 3-D
+            (see :func:`~spacearm_pin.reproduce.scenes.build_scenes`).
 
     Returns:
-        The JSON report (``claims``, ``figures`` and every number), with ``out_dir`` and ``html``.
-
-    Raises:
-        OutputError: ``out_dir`` or ``html`` cannot be used or written (checked before any work),
-            or ``html`` lies inside ``out_dir`` (the folder is replaced as a whole).
+        The results, JSON-ready, by part.
     """
-    import tempfile
-
-    from ..atomic import check_output
-
-    if out_dir is None and html is None:
-        raise ValueError("reproduce() needs out_dir or html")
-    start = time.perf_counter()
-    target = resolve_target(out_dir) if out_dir is not None else None
-    if html is not None:
-        check_output(html, inputs=[robot_urdf()])
-        _check_reader(html)
-        page = Path(os.path.realpath(html))
-        if target is not None and (page == target or target in page.parents):
-            raise OutputError(html, f"is the --out folder or inside it ({quote(os.fspath(target))}), which is "
-                              "replaced as a whole; write the page elsewhere")  # fmt: skip
-    # what reads the URDF comes before anything is created: a URDF error leaves nothing
-    robot = load_robot(with_visuals=False)
-    claims: list[Claim] = []
-    _model_claims(claims)
-    work = work_folder_name(target) if target is not None else None
-    try:
-        if work is None:
-            work = Path(tempfile.mkdtemp(prefix="spacearm-reproduce-"))
-        else:
-            create_work_folder(work)
-        motions: list[dict[str, Any]] = []
-        with at_once():  # the figures go straight into the work folder, which is swapped in as a whole
-            report = _build(work, robot, claims, out_dir, start, motions, write_files=target is not None)
-        if html is not None:
-            _write_page(html, report, work, motions)
-        raise_if_interrupted()  # a signal whose interrupt a library swallowed: no swap
-        if target is not None and out_dir is not None:
-            swap_into_place(work, out_dir)
-    except OutputError as exc:  # a figure that could not be written: name the folder asked for
-        if work is not None:
-            shutil.rmtree(work, ignore_errors=True)
-        if out_dir is None or exc.path in (os.fspath(out_dir), "" if html is None else os.fspath(html)):
-            raise
-        raise OutputError(out_dir, exc.reason) from None
-    except BaseException:
-        if work is not None:
-            shutil.rmtree(work, ignore_errors=True)
-        raise
-    if target is None:
-        shutil.rmtree(work, ignore_errors=True)
-    report["out_dir"] = None if out_dir is None else str(out_dir)
-    report["html"] = None if html is None else str(html)
-    return report
-
-
-def _check_reader(path: str | Path) -> None:
-    """Refuse a FIFO that nobody reads now, before the work (writing to it would fail at the end)."""
-    import errno
-    import stat
-
-    try:
-        if not stat.S_ISFIFO(os.stat(path).st_mode):
-            return
-        os.close(os.open(path, os.O_WRONLY | os.O_NONBLOCK))
-    except OSError as exc:
-        if exc.errno == errno.ENXIO:
-            raise OutputError(path, "is a FIFO that nobody reads") from None
-
-
-def robot_urdf() -> Path:
-    """The arm's URDF (the reproduction's one input file)."""
-    from ..model.urdf_file import default_urdf_path
-
-    return Path(default_urdf_path())
-
-
-def _write_page(html: str | Path, report: dict[str, Any], folder: Path, motions: list[dict[str, Any]]) -> None:
-    """Render the HTML report (figures from ``folder``, the motions as 3-D scenes) and write it atomically."""
-    from ..atomic import write_text_atomic
-    from .html_report import render_page
-    from .scenes import build_scenes, share_library
-
-    began = time.perf_counter()
-    library, scenes = share_library(build_scenes(motions))
-    page = render_page(report, folder, scenes, library, _torques_note())
-    write_text_atomic(html, page)
-    report["html_seconds"] = time.perf_counter() - began
-    report["html_bytes"] = len(page.encode("utf-8"))
-
-
-def _build(
-    work: Path,
-    robot,
-    claims: list[Claim],
-    out_dir: str | Path | None,
-    start: float,
-    motions: list[dict[str, Any]],
-    *,
-    write_files: bool = True,
-) -> dict[str, Any]:
-    """Run the other checks and write the figures, ``report.md`` and (last) ``report.json`` into ``work``.
-
-    ``motions`` is filled with the motions to show in 3-D (see :func:`~spacearm_pin.reproduce.scenes.build_scenes`);
-    without ``write_files`` only the figures are written (the page is the report).
-    """
-    results = {
+    return {
         "dynamics": _dynamics_claims(claims, robot),
         "simulations": _sim_claims(claims, robot, work),
         "inverse_problem": _inverse_claim(claims, robot, work, motions),
         "planners": _planner_claims(claims, robot, work, motions),
         "fixed_base": _fixed_base_claim(claims, robot, work, motions),
     }
-    report = {
-        MARK_KEY: MARK_VALUE,
-        "paper": "Wang Yiquan et al., Numerical simulation of trajectory planning for space manipulator, "
-        "Spacecraft Environment Engineering 36(1):40-46, 2019",
-        "claims": [_round(c.__dict__) for c in claims],
-        "results": _round(results),
-        "seconds": time.perf_counter() - start,
-    }
-    if not write_files:
-        return report
-    try:
-        (work / "report.md").write_text(_markdown(claims, report), encoding="utf-8")
-        report[FILES_KEY] = sorted({*os.listdir(work), REPORT_NAME})
-        (work / REPORT_NAME).write_text(json.dumps(report, indent=2), encoding="utf-8")  # last: the mark
-    except OSError as exc:
-        raise OutputError(out_dir or work, (exc.strerror or str(exc)).lower()) from None
-    return report
-
-
-def _torques_note() -> str:
-    return (
-        "Sec. 2.1 torques (not printed in the paper): "
-        + ", ".join(f"tau{k + 1} = {t:g} N m" for k, t in enumerate(SIM_TORQUES))
-        + f"; second initial pose q0 = {NONZERO_POSE.tolist()} rad."
-    )
-
-
-def _markdown(claims: list[Claim], report: dict[str, Any]) -> str:
-    lines = [
-        "# Reproduction of Wang et al. (2019), *Numerical simulation of trajectory planning for space manipulator*",
-        "",
-        f"Generated by `spacearm reproduce` in {report['seconds']:.1f} s. Arm: `urdf/spacearm.urdf` (table 2, "
-        "l_ic = l_i/2 assumed), zero gravity. Every number is in `report.json`.",
-        "",
-        "| claim | section | verdict |",
-        "|---|---|---|",
-    ]
-    lines += [f"| {c.claim} | {c.section} | **{c.verdict}** |" for c in claims]
-    shown: set[str] = set()
-    for c in claims:
-        lines += ["", f"## {c.section}: {c.claim}", "", f"**{c.verdict}.** {c.evidence.rstrip('.')}."]
-        for fig in dict.fromkeys(c.figures):
-            lines.append(f"\n(figure `{fig}` above)" if fig in shown else f"\n![{fig}]({fig})")
-            shown.add(fig)
-    lines += ["", _torques_note(), ""]
-    return "\n".join(lines)
-
-
-def format_verdicts(report: dict[str, Any]) -> str:
-    """Short terminal summary: one line per claim."""
-    width = max(len(c["verdict"]) for c in report["claims"])
-    lines = []
-    if report.get("out_dir") is not None:
-        lines.append(f"reproduction written to {report['out_dir']}/ (report.md, report.json, figures)")
-    if report.get("html") is not None:
-        lines.append(f"report page written to {report['html']} ({report['html_bytes'] / 1e6:.1f} MB, self-contained)")
-    lines += [f"  {c['verdict']:<{width}}  {c['section']:<9} {c['claim']}" for c in report["claims"]]
-    return "\n".join(lines)
