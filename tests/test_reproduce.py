@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import base64
 import json
+import math
 import os
 import re
 import stat
@@ -96,7 +97,7 @@ def test_every_figure_is_a_png_in_the_folder_and_in_report_md(runs, report):
     folder = runs["folder"] / "rep"
     markdown = (folder / "report.md").read_text()
     for claim in report["claims"]:
-        if claim["verdict"] == "refuted" and claim["id"] not in ("table2-inertia", "eq5", "eq7"):
+        if claim["verdict"] == "refuted":
             assert claim["figures"], f"refuted claim {claim['id']} has no figure"
         for fig in claim["figures"]:
             data = (folder / fig).read_bytes()
@@ -106,6 +107,7 @@ def test_every_figure_is_a_png_in_the_folder_and_in_report_md(runs, report):
         "2.1-validates-model": "fig2_4_paper_vs_aba.png", "2.2": "fig5_miss_at_target.png",
         "2.1.2": "fig3_qd1_spinning.png", "3.3-bisection-better": "planner_limits.png",
         "ours-smooth": "planner_limits.png", "fixed-base": "fixed_base_sweep.png",
+        "table2-inertia": "table2_eq5_eq7.png", "eq5": "table2_eq5_eq7.png", "eq7": "table2_eq5_eq7.png",
     }  # fmt: skip
     for claim_id, fig in expected.items():
         assert fig in _claim(report, claim_id)["figures"]
@@ -119,7 +121,9 @@ def _number(texts: list[str], pattern: str) -> list[float]:
 
 
 def _same(shown: float, value: float, digits: int = 3) -> bool:
-    return shown == float(f"{value:.{digits}g}")
+    """``shown`` (printed with ``digits`` significant digits) is ``value`` of report.json (rounded to 6 there)."""
+    half_unit = 0.5 * 10 ** (math.floor(math.log10(abs(value))) - digits + 1)
+    return abs(shown - value) <= half_unit * (1 + 1e-9) + 1e-6 * abs(value)
 
 
 def test_annotated_numbers_are_those_of_report_json(runs, report):
@@ -132,7 +136,7 @@ def test_annotated_numbers_are_those_of_report_json(runs, report):
     differences = _claim(report, "2.1-validates-model")["numbers"]
     shown = _number(read_annotations(folder / "fig2_4_paper_vs_aba.png"), r"max \|diff\| ([0-9.e+-]+) rad")
     assert len(shown) == len(differences) == 6
-    assert max(shown) == float(f"{max(differences.values()):.3g}") and max(shown) > 0.1  # the ~0.2 rad
+    assert _same(max(shown), max(differences.values())) and max(shown) > 0.1  # the ~0.2 rad
     spin = _claim(report, "2.1.2")["numbers"]["qd1_relative_change_spinning"]
     assert _same(_number(read_annotations(folder / "fig3_qd1_spinning.png"), r"up to ([0-9.]+) %")[0], 100 * spin)
     rows = {r["label"]: r for r in _claim(report, "3.3-bisection-better")["numbers"]["comparison"]}
@@ -141,7 +145,16 @@ def test_annotated_numbers_are_those_of_report_json(runs, report):
     assert _same(breach, rows["bisection, 1 s/point"]["peak_tip_speed_m_s"]) and breach > 0.3
     over = _claim(report, "3.3-bisection-better")["numbers"]["over_effort_limits"]
     drawn = sorted(_number(limits, r"^([0-9.]+) > "))
-    assert drawn == sorted(float(f"{peak:.4g}") for found in over.values() for _, peak, _ in found)
+    expected = sorted(peak for found in over.values() for _, peak, _ in found)
+    assert len(drawn) == len(expected) >= 1 and all(_same(a, b, 4) for a, b in zip(drawn, expected, strict=True))
+    model = read_annotations(folder / "table2_eq5_eq7.png")
+    energy = _claim(report, "eq5")["numbers"]["max_rel_error"]
+    assert _same(_number(model, r"up to ([0-9.]+) % off")[0], 100 * energy)
+    pairs = _claim(report, "eq7")["numbers"]["velocity_pairs_max_abs_Nm"]
+    values = _number(model, r"^([0-9.e+]+)$")
+    for term in ("qd1*qd1", "qd2*qd3", "qd3*qd3"):  # the faults of eq. (7) (README): 805, 296, 394 N m
+        assert any(_same(v, pairs[term], 4) for v in values), (term, values)
+    assert "link1: 0.132 + 0.132 = 0.264 < 0.7654 kg m^2" in model  # table 2 as printed
 
 
 def test_folder_and_files_get_ordinary_modes_under_umask_022(runs, report):

@@ -1,7 +1,8 @@
 """The reproduction's figures of its refutations (matplotlib, imported lazily, Agg backend).
 
 Each figure draws the series the report's claim was computed from and annotates the numbers
-the claim states, formatted from the (rounded) values written to ``report.json``. The
+the claim states: the values ``report.json`` holds (rounded there to 6 digits), formatted as the
+claim's evidence formats them. The
 annotations drawn are also written into the PNG as a ``tEXt`` chunk
 (:data:`ANNOTATIONS_KEY`: a JSON list of the texts), so a reader or a test can compare them
 with ``report.json`` without reading pixels. Every file is written atomically.
@@ -25,6 +26,8 @@ ANNOTATION_GID = "spacearm-annotation"
 DPI = 110
 #: Room left above the curves for a panel's note, as a share of the curves' range.
 HEADROOM = 0.35
+#: Terms of eq. (7)'s velocity part with an error above this [N m] get their value written on the figure.
+NAMED_PAIR_FLOOR = 100.0
 #: A motion lasting more than this many times the median of the compared ones is cut off in the tip-speed panel.
 LONG_MOTION = 3.0
 
@@ -252,5 +255,65 @@ def plot_planner_limits(
     bx.grid(alpha=0.3, axis="y", which="both")
     bx.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.suptitle("the planners driving the real arm: table 1's tip speed and the URDF effort limits")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def plot_model_claims(
+    inertias: dict[str, np.ndarray],
+    energy: tuple[np.ndarray, np.ndarray],
+    energy_max_rel: float,
+    pairs: dict[str, float],
+    path: str | Path,
+) -> Path:
+    """Table 2's tensors, eq. (5) and eq. (7) against Pinocchio: the refutations by numbers, drawn.
+
+    Args:
+        inertias: link name -> rotational inertia [kg m^2] at the CoM, shape (3, 3).
+        energy: kinetic energy [J] of eq. (5) and of Pinocchio on the same states, each shape (S,).
+        energy_max_rel: the reported largest relative error of eq. (5).
+        pairs: term of tau2's velocity part (``qd1*qd1``, ..., and the fourth-order one) -> the
+            reported largest error [N m].
+        path: PNG file.
+    """
+    plt = _pyplot()
+    fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15, 4.4))
+    names = list(inertias)
+    ratios = []
+    for k, name in enumerate(names):
+        moments = np.sort(np.linalg.eigvalsh(inertias[name]))
+        ratios.append((moments[0] + moments[1]) / moments[2])
+        if ratios[-1] < 1.0:
+            annotate(
+                ax, f"{name}: {moments[0]:.4g} + {moments[1]:.4g} = {moments[0] + moments[1]:.4g} < {moments[2]:.4g} "
+                "kg m^2", (k, ratios[-1]), (10, 40), color="darkred",
+            )  # fmt: skip
+    ax.bar(range(len(names)), ratios, color=["red" if r < 1.0 else "C0" for r in ratios])
+    ax.axhline(1.0, color="k", ls="--", label="triangle inequality: a rigid body needs >= 1")
+    ax.set_xticks(range(len(names)), names)
+    ax.set(ylabel="(I_a + I_b) / I_c  [-] (two smallest over largest)", title="table 2: principal moments")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3, axis="y")
+    paper, reference = energy
+    bx.plot(reference, paper, ".", ms=3, label="eq. (5) as printed")
+    top = float(max(np.max(reference), np.max(paper)))
+    bx.plot([0, top], [0, top], "k--", lw=1, label="= Pinocchio")
+    k = int(np.argmax(np.abs(paper - reference) / np.maximum(reference, 1e-12)))
+    annotate(bx, f"up to {100 * energy_max_rel:.3g} % off", (reference[k], paper[k]), (30, -30))
+    bx.set(xlabel="kinetic energy, Pinocchio [J]", ylabel="kinetic energy, eq. (5) [J]",
+           title=f"eq. (5) on {len(reference)} seeded states")  # fmt: skip
+    bx.legend(fontsize=7, loc="upper left")
+    bx.grid(alpha=0.3)
+    labels = list(pairs)
+    values = [pairs[label] for label in labels]
+    cx.bar(range(len(labels)), values, color="C3")
+    for i, value in enumerate(values):
+        if value >= NAMED_PAIR_FLOOR:
+            annotate(cx, f"{value:.4g}", (i, value), (-12, 8))
+    cx.set_yscale("log")
+    cx.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=8)
+    cx.set(ylabel="largest error of the term [N m]", title="eq. (7): tau2's velocity terms - Pinocchio's")
+    cx.grid(alpha=0.3, axis="y", which="both")
+    fig.suptitle("the refutations by numbers: table 2's tensors, eq. (5) and eq. (7) against Pinocchio")
     fig.tight_layout()
     return save_figure(fig, path)

@@ -54,6 +54,9 @@ COMPARE_START, COMPARE_GOAL = np.array([0.0, 0.3, -0.4]), np.array([2.0, 0.9, 0.
 #: Figures of the refutations (reproduce/figures.py).
 PAPER_SIM_FIGURE, SPIN_FIGURE = "fig2_4_paper_vs_aba.png", "fig3_qd1_spinning.png"
 MISS_FIGURE, LIMITS_FIGURE = "fig5_miss_at_target.png", "planner_limits.png"
+MODEL_FIGURE = "table2_eq5_eq7.png"
+#: The links of table 2 (the satellite's base_link is not one of them).
+MODEL_LINKS = ("link1", "link2", "link3")
 
 
 @dataclass
@@ -105,7 +108,9 @@ def model_claims(claims: list[Claim]) -> None:
     )  # fmt: skip
 
 
-def _dynamics_claims(claims: list[Claim], robot) -> dict[str, Any]:
+def _dynamics_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+    from .figures import plot_model_claims
+
     report = verify_dynamics(builtin_model("paper", robot), robot, samples=VERIFY_SAMPLES, seed=0)
     j1, j2, j3 = report.joints
     out: dict[str, Any] = {}
@@ -146,13 +151,22 @@ def _dynamics_claims(claims: list[Claim], robot) -> dict[str, Any]:
     v = gen.uniform(-2, 2, size=(500, 3))
     data = robot.model.createData()
     reference = np.array([pin.computeKineticEnergy(robot.model, data, q[i], v[i]) for i in range(len(q))])
-    rel = float(np.max(np.abs(paper_kinetic_energy(params, q, v) - reference) / np.maximum(reference, 1e-12)))
+    energy = paper_kinetic_energy(params, q, v)
+    rel = float(np.max(np.abs(energy - reference) / np.maximum(reference, 1e-12)))
+    out["eq7"]["velocity_pairs_max_abs_Nm"] = {f"qd{i}*qd{j}": e for (i, j), e in sorted(j2.pairs.items())}
+    terms = {**out["eq7"]["velocity_pairs_max_abs_Nm"], "4th order": j2.nonquadratic_max_abs}
+    links = read_urdf_params().links
+    inertias = {name: links[name].inertia for name in MODEL_LINKS if name in links}
+    plot_model_claims(inertias, (energy, reference), rel, terms, folder / MODEL_FIGURE)
+    for claim in claims:
+        if claim.id in ("table2-inertia", "eq7"):
+            claim.figures.append(MODEL_FIGURE)
     claims.append(
         Claim(
             "eq5", "1.4", "eq. (5) is the arm's kinetic energy", REFUTED if rel > 1e-3 else CAVEATS,
             f"as printed (l2c in the link-3 radius, where eqs. (6) and (8) have l2) it differs from Pinocchio's "
             f"kinetic energy by up to {100 * rel:.3g} % on 500 seeded states",
-            numbers={"max_rel_error": rel},
+            figures=[MODEL_FIGURE], numbers={"max_rel_error": rel},
         )
     )  # fmt: skip
     structural = {c.name: c.passed for c in report.structural}
@@ -225,7 +239,7 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     momentum = np.array([pin.crba(model, data, q)[0] @ v for q, v in zip(spinning.q, spinning.qd, strict=True)])
     momentum_change = float(np.max(np.abs(momentum - momentum[0])) / abs(momentum[0]))
     plot_spin(
-        spinning.t, spinning.qd[:, 0], SPIN_RATE, rounded(spin_change), momentum, folder / SPIN_FIGURE,
+        spinning.t, spinning.qd[:, 0], SPIN_RATE, spin_change, momentum, folder / SPIN_FIGURE,
         f"sec. 2.1.2 caveat: tau2 = {SIM_TORQUES[1]:g} N m from q = 0 with qd1 = {SPIN_RATE:g} rad/s:\nqd1 is not "
         "constant (as claimed), the angular momentum about z is",
     )  # fmt: skip
@@ -261,7 +275,7 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     )  # fmt: skip
     worst = max(runs.values(), key=lambda r: r["paper_model_max_angle_difference_rad"])
     differences = {k: r["paper_model_max_angle_difference_rad"] for k, r in runs.items()}
-    plot_paper_vs_aba(series, rounded(differences), folder / PAPER_SIM_FIGURE)
+    plot_paper_vs_aba(series, differences, folder / PAPER_SIM_FIGURE)
     claims.append(
         Claim(
             "2.1-validates-model", "2", "the simulations of sec. 2.1 verify the accuracy of the dynamic model",
@@ -314,7 +328,7 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path, motions: list[dict[
             "figure": fig,
         }
     labels = {"pinocchio": "RNEA torques", "paper": "eqs. (6)-(8) torques"}
-    shown, sims = rounded(out["quintic"]), kept["quintic"]
+    shown, sims = out["quintic"], kept["quintic"]
     plot_inverse_miss(
         sims["pinocchio"].t, {labels[n]: kin.tool_position(sims[n].q) for n in labels},
         {labels["pinocchio"]: shown["final_error_m_rnea_torques"],
@@ -378,7 +392,7 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
     plot_comparison(table, folder / "planner_comparison.png", "planners driving the real arm")
     by = {r["label"]: r for r in table}
     plot_planner_limits(
-        series, {label: rounded(row) for label, row in by.items()}, np.asarray(robot.model.effortLimit, float),
+        series, by, np.asarray(robot.model.effortLimit, float),
         TIP_SPEED_LIMIT, folder / LIMITS_FIGURE,
     )  # fmt: skip
     effort = np.asarray(robot.model.effortLimit, float)
@@ -391,7 +405,7 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
         for label, row in by.items()
     }
     over_text = "; ".join(
-        f"{label}: " + ", ".join(f"joint {j} {rounded(peak):.4g} > {limit:g} N m" for j, peak, limit in found)
+        f"{label}: " + ", ".join(f"joint {j} {peak:.4g} > {limit:g} N m" for j, peak, limit in found)
         for label, found in over.items()
         if found
     )
@@ -399,8 +413,8 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
         row, s = by[label], series[label]
         motions.append({
             "claim": "ours-smooth" if label == "smooth (ours)" else "3.3-bisection-better",
-            "title": f"planner {label}: peak tip speed {rounded(row['peak_tip_speed_m_s']):.3g} m/s, peak torque "
-            f"{rounded(row['peak_torque_Nm']):.4g} N m", "t": s["t"], "q": s["q"], "target": s["goal"],
+            "title": f"planner {label}: peak tip speed {row['peak_tip_speed_m_s']:.3g} m/s, peak torque "
+            f"{row['peak_torque_Nm']:.4g} N m", "t": s["t"], "q": s["q"], "target": s["goal"],
             "points": s["points"] if label != "smooth (ours)" else None,
         })  # fmt: skip
     ours = by["smooth (ours)"]
@@ -464,8 +478,8 @@ def _fixed_base_claim(claims: list[Claim], robot, folder: Path, shown: list[dict
     t, q, base = floating_rows(load_floating_robot(with_visuals=False), *motions[name][:2])
     shown.append({
         "claim": "fixed-base", "title": f"{name} plan with the {DEFAULT_SATELLITE_MASS:g} kg satellite free: it turns "
-        f"{np.degrees(rounded(default[name]['max_rotation_rad'])):.3g} deg, the tool misses the target by "
-        f"{rounded(default[name]['miss_m']):.3g} m", "t": t, "q": q, "target": INVERSE_TARGET, "base_pose": base,
+        f"{np.degrees(default[name]['max_rotation_rad']):.3g} deg, the tool misses the target by "
+        f"{default[name]['miss_m']:.3g} m", "t": t, "q": q, "target": INVERSE_TARGET, "base_pose": base,
     })  # fmt: skip
     holds = all(r["miss_m"] <= CAPTURE_TOLERANCE for r in default.values())
     worst = max(default, key=lambda name: default[name]["miss_m"])
@@ -510,7 +524,7 @@ def run_claims(work: Path, robot, claims: list[Claim], motions: list[dict[str, A
         The results, JSON-ready, by part.
     """
     return {
-        "dynamics": _dynamics_claims(claims, robot),
+        "dynamics": _dynamics_claims(claims, robot, work),
         "simulations": _sim_claims(claims, robot, work),
         "inverse_problem": _inverse_claim(claims, robot, work, motions),
         "planners": _planner_claims(claims, robot, work, motions),
