@@ -1,10 +1,11 @@
-"""``spacearm reproduce``: the paper end to end, with a verdict per claim.
+"""The paper's claims, each checked, with a verdict and the figures it rests on.
 
 Runs the model checks, the dynamics verification of eqs. (5)-(8), the simulations of sec. 2.1
 (at the paper's zero initial pose and at a non-zero one), the inverse problem of sec. 2.2,
-the planners of sec. 3 and the comparison on the real arm; writes ``DIR/report.md`` with PNG
-figures and ``DIR/report.json`` with every figure and a verdict per claim:
-``confirmed``, ``refuted`` or ``confirmed with caveats``.
+the planners of sec. 3, the comparison on the real arm and the fixed-base check; draws the
+figures into a folder and collects the motions to show in 3-D. Verdicts: ``confirmed``,
+``refuted`` or ``confirmed with caveats``. :mod:`~spacearm_pin.reproduce.output` writes the
+report.
 
 The paper prints no torque magnitudes for sec. 2.1; the ones used here (10, 2 and 0.5 N m)
 keep the motions of 5 s within the joint ranges or close to them, and are stated in the report.
@@ -12,10 +13,6 @@ keep the motions of 5 s within the joint ranges or close to them, and are stated
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,30 +20,17 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..atomic import OutputError, at_once
 from ..dynamics import paper_inverse_dynamics, paper_kinetic_energy
-from ..interrupts import raise_if_interrupted
 from ..model.arm import ArmParams
 from ..model.batch import BatchRnea
 from ..model.inertia import check_inertias
 from ..model.limits import CAPTURE_TOLERANCE
 from ..model.params import read_urdf_params
-from ..model.robot import load_robot
 from ..motion.kinematics import ArmKinematics
 from ..motion.simulate import simulate
 from ..motion.trajectory import point_to_point, sample_times
 from ..verify.builtin import builtin_model
 from ..verify.harness import verify_dynamics
-from .folder import (
-    FILES_KEY,
-    MARK_KEY,
-    MARK_VALUE,
-    REPORT_NAME,
-    create_work_folder,
-    resolve_target,
-    swap_into_place,
-    work_folder_name,
-)
 
 CONFIRMED, REFUTED, CAVEATS = "confirmed", "refuted", "confirmed with caveats"
 #: Torques [N m] of the one-joint simulations of sec. 2.1 (not printed in the paper).
@@ -67,6 +51,12 @@ INVERSE_TARGET, INVERSE_DURATION = np.array([2.0, 0.8, 0.9]), 10.0
 VERIFY_SAMPLES = 2000
 #: Start configuration [rad] and goal [m] of the planner comparison on the real arm.
 COMPARE_START, COMPARE_GOAL = np.array([0.0, 0.3, -0.4]), np.array([2.0, 0.9, 0.8])
+#: Figures of the refutations (reproduce/figures.py).
+PAPER_SIM_FIGURE, SPIN_FIGURE = "fig2_4_paper_vs_aba.png", "fig3_qd1_spinning.png"
+MISS_FIGURE, LIMITS_FIGURE = "fig5_miss_at_target.png", "planner_limits.png"
+MODEL_FIGURE = "table2_eq5_eq7.png"
+#: The links of table 2 (the satellite's base_link is not one of them).
+MODEL_LINKS = ("link1", "link2", "link3")
 
 
 @dataclass
@@ -82,17 +72,19 @@ class Claim:
     numbers: dict[str, Any] = field(default_factory=dict)
 
 
-def _round(x: Any) -> Any:
+def rounded(x: Any) -> Any:
+    """``x`` with every float rounded to 6 significant digits (as written to ``report.json``)."""
     if isinstance(x, float):
         return float(f"{x:.6g}")
     if isinstance(x, dict):
-        return {k: _round(v) for k, v in x.items()}
+        return {k: rounded(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [_round(v) for v in x]
+        return [rounded(v) for v in x]
     return x
 
 
-def _model_claims(claims: list[Claim]) -> None:
+def model_claims(claims: list[Claim]) -> None:
+    """Check table 1's totals and table 2's tensors (from the URDF alone: before any output is created)."""
     params = read_urdf_params()
     claims.append(
         Claim(
@@ -116,7 +108,9 @@ def _model_claims(claims: list[Claim]) -> None:
     )  # fmt: skip
 
 
-def _dynamics_claims(claims: list[Claim], robot) -> dict[str, Any]:
+def _dynamics_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+    from .figures import plot_model_claims
+
     report = verify_dynamics(builtin_model("paper", robot), robot, samples=VERIFY_SAMPLES, seed=0)
     j1, j2, j3 = report.joints
     out: dict[str, Any] = {}
@@ -157,13 +151,22 @@ def _dynamics_claims(claims: list[Claim], robot) -> dict[str, Any]:
     v = gen.uniform(-2, 2, size=(500, 3))
     data = robot.model.createData()
     reference = np.array([pin.computeKineticEnergy(robot.model, data, q[i], v[i]) for i in range(len(q))])
-    rel = float(np.max(np.abs(paper_kinetic_energy(params, q, v) - reference) / np.maximum(reference, 1e-12)))
+    energy = paper_kinetic_energy(params, q, v)
+    rel = float(np.max(np.abs(energy - reference) / np.maximum(reference, 1e-12)))
+    out["eq7"]["velocity_pairs_max_abs_Nm"] = {f"qd{i}*qd{j}": e for (i, j), e in sorted(j2.pairs.items())}
+    terms = {**out["eq7"]["velocity_pairs_max_abs_Nm"], "4th order": j2.nonquadratic_max_abs}
+    links = read_urdf_params().links
+    inertias = {name: links[name].inertia for name in MODEL_LINKS if name in links}
+    plot_model_claims(inertias, (energy, reference), rel, terms, folder / MODEL_FIGURE)
+    for claim in claims:
+        if claim.id in ("table2-inertia", "eq7"):
+            claim.figures.append(MODEL_FIGURE)
     claims.append(
         Claim(
             "eq5", "1.4", "eq. (5) is the arm's kinetic energy", REFUTED if rel > 1e-3 else CAVEATS,
             f"as printed (l2c in the link-3 radius, where eqs. (6) and (8) have l2) it differs from Pinocchio's "
             f"kinetic energy by up to {100 * rel:.3g} % on 500 seeded states",
-            numbers={"max_rel_error": rel},
+            figures=[MODEL_FIGURE], numbers={"max_rel_error": rel},
         )
     )  # fmt: skip
     structural = {c.name: c.passed for c in report.structural}
@@ -174,10 +177,12 @@ def _dynamics_claims(claims: list[Claim], robot) -> dict[str, Any]:
 
 def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     from ..plots import plot_joint_motion
+    from .figures import plot_paper_vs_aba, plot_spin
 
     model = robot.model
     paper_model = builtin_model("paper", robot)
     runs: dict[str, Any] = {}
+    series: dict[str, dict[str, Any]] = {}
     for k, torque in enumerate(SIM_TORQUES):
         tau = np.zeros(3)
         tau[k] = torque
@@ -190,6 +195,10 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
                 res.t, res.q, res.qd, folder / fig, f"sec. 2.1.{k + 1}: tau{k + 1} = {torque:g} N m, q0 = {q0.tolist()}"
             )
             dq = res.q[-1] - res.q[0]
+            series[key] = {
+                "t": res.t, "q": res.q, "q_paper": paper_res.q,
+                "title": f"sec. 2.1.{k + 1}: tau{k + 1} = {torque:g} N m, q0 = {q0.tolist()} rad",
+            }  # fmt: skip
             line = np.polyfit(res.t, res.qd[:, 0], 1)
             dev = float(np.max(np.abs(np.polyval(line, res.t) - res.qd[:, 0])) / max(np.ptp(res.qd[:, 0]), 1e-300))
             runs[key] = {
@@ -226,6 +235,14 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     ratio = abs(z["delta_q_rad"][2]) / abs(z["delta_q_rad"][1])
     spinning = simulate(model, np.array([0.0, SIM_TORQUES[1], 0.0]), v0=np.array([SPIN_RATE, 0.0, 0.0]))
     spin_change = float(np.max(np.abs(spinning.qd[:, 0] - SPIN_RATE)) / SPIN_RATE)
+    data = model.createData()
+    momentum = np.array([pin.crba(model, data, q)[0] @ v for q, v in zip(spinning.q, spinning.qd, strict=True)])
+    momentum_change = float(np.max(np.abs(momentum - momentum[0])) / abs(momentum[0]))
+    plot_spin(
+        spinning.t, spinning.qd[:, 0], SPIN_RATE, spin_change, momentum, folder / SPIN_FIGURE,
+        f"sec. 2.1.2 caveat: tau2 = {SIM_TORQUES[1]:g} N m from q = 0 with qd1 = {SPIN_RATE:g} rad/s:\nqd1 is not "
+        "constant (as claimed), the angular momentum about z is",
+    )  # fmt: skip
     claims.append(
         Claim(
             "2.1.2", "2.1.2", "torque on joint 2 only: qd1 stays constant, theta2 and theta3 both move and affect "
@@ -235,13 +252,14 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             f"{z['delta_q_rad'][2]:.3g} rad, {ratio:.2f} times as much and the other way (a reaction through M23). "
             f"Caveat: qd1 stays constant only at qd1 = 0. Started at qd1 = {SPIN_RATE:g} rad/s, qd1 changes by "
             f"{100 * spin_change:.3g} % in 5 s as M11 changes: the angular momentum about the vertical axis is "
-            "conserved, not qd1",
-            figures=[z["figure"], nz["figure"]],
+            f"conserved, not qd1 (M11 qd1 stays within {momentum_change:.1g} of its start, relative)",
+            figures=[z["figure"], nz["figure"], SPIN_FIGURE],
             numbers={
                 "zero": z,
                 "nonzero": nz,
                 "ratio_theta3_theta2": ratio,
                 "qd1_relative_change_spinning": spin_change,
+                "momentum_relative_change_spinning": momentum_change,
             },
         )
     )  # fmt: skip
@@ -256,6 +274,8 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
         )
     )  # fmt: skip
     worst = max(runs.values(), key=lambda r: r["paper_model_max_angle_difference_rad"])
+    differences = {k: r["paper_model_max_angle_difference_rad"] for k, r in runs.items()}
+    plot_paper_vs_aba(series, differences, folder / PAPER_SIM_FIGURE)
     claims.append(
         Claim(
             "2.1-validates-model", "2", "the simulations of sec. 2.1 verify the accuracy of the dynamic model",
@@ -263,14 +283,15 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             "the qualitative behaviour the paper reads from its figures is the same with eqs. (6)-(8) and with the "
             "correct dynamics, so it cannot tell them apart; yet simulated with eqs. (6)-(8) the angles differ from "
             f"Pinocchio's by up to {worst['paper_model_max_angle_difference_rad']:.3g} rad in 5 s",
-            numbers={k: r["paper_model_max_angle_difference_rad"] for k, r in runs.items()},
+            figures=[PAPER_SIM_FIGURE], numbers=differences,
         )
     )  # fmt: skip
     return runs
 
 
-def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+def _inverse_claim(claims: list[Claim], robot, folder: Path, motions: list[dict[str, Any]]) -> dict[str, Any]:
     from ..plots import plot_joint_motion
+    from .figures import plot_inverse_miss
 
     model = robot.model
     kin = ArmKinematics.from_model(model)
@@ -278,6 +299,7 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     out: dict[str, Any] = {"target_m": INVERSE_TARGET.tolist(), "q_goal_rad": q_goal.tolist()}
     params = ArmParams.from_model(model)
     figures = []
+    kept: dict[str, dict[str, Any]] = {}
     for kind in ("cubic", "quintic"):
         t = sample_times(INVERSE_DURATION, 100.0)
         traj = point_to_point(np.zeros(3), q_goal, INVERSE_DURATION, t, kind)
@@ -288,7 +310,7 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             t, traj.q, traj.qd, folder / fig, f"sec. 2.2 ({kind}): target {INVERSE_TARGET.tolist()} m", tau
         )
         figures.append(fig)
-        results = {}
+        results, sims = {}, {}
         for name, profile in (("pinocchio", tau), ("paper", tau_paper)):
 
             def feed(tt, q, v, profile=profile, t=t):
@@ -296,6 +318,8 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
 
             sim = simulate(model, feed, duration=INVERSE_DURATION, dt=0.1, rtol=1e-10, atol=1e-12)
             results[name] = float(np.linalg.norm(kin.tool_position(sim.q[-1]) - INVERSE_TARGET))
+            sims[name] = sim
+        kept[kind] = sims
         out[kind] = {
             "peak_torque_Nm": np.max(np.abs(tau), axis=0).tolist(),
             "final_error_m_rnea_torques": results["pinocchio"],
@@ -303,6 +327,20 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             "max_torque_difference_paper_Nm": float(np.max(np.abs(tau_paper - tau))),
             "figure": fig,
         }
+    labels = {"pinocchio": "RNEA torques", "paper": "eqs. (6)-(8) torques"}
+    shown, sims = out["quintic"], kept["quintic"]
+    plot_inverse_miss(
+        sims["pinocchio"].t, {labels[n]: kin.tool_position(sims[n].q) for n in labels},
+        {labels["pinocchio"]: shown["final_error_m_rnea_torques"],
+         labels["paper"]: shown["final_error_m_paper_torques"]},
+        INVERSE_TARGET, CAPTURE_TOLERANCE, folder / MISS_FIGURE,
+    )  # fmt: skip
+    figures.append(MISS_FIGURE)
+    for name, miss in (("pinocchio", "final_error_m_rnea_torques"), ("paper", "final_error_m_paper_torques")):
+        motions.append({
+            "claim": "2.2", "title": f"sec. 2.2, quintic plan, {labels[name]} open loop: tool ends "
+            f"{shown[miss]:.3g} m from the target", "t": sims[name].t, "q": sims[name].q, "target": INVERSE_TARGET,
+        })  # fmt: skip
     ok = out["quintic"]["final_error_m_rnea_torques"] <= CAPTURE_TOLERANCE
     paper_ok = out["quintic"]["final_error_m_paper_torques"] <= CAPTURE_TOLERANCE
     claims.append(
@@ -322,10 +360,12 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
     return out
 
 
-def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict[str, Any]]) -> dict[str, Any]:
+    from ..model.limits import TIP_SPEED_LIMIT
     from ..motion.planners import bisection_plan, linear_plan
     from ..plots import plot_comparison, plot_plans
     from .comparison import compare_planners
+    from .figures import plot_planner_limits
 
     start, goal = np.zeros(3), np.array([10.0, 10.0, 10.0])
     lin, bis = linear_plan(start, goal, 100), bisection_plan(start, goal, 0.1)
@@ -347,9 +387,36 @@ def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             figures=["fig6_7_planners.png"], numbers={"count": bis.count, "final_error": bis.final_error},
         )
     )  # fmt: skip
-    table = compare_planners(robot, COMPARE_START, COMPARE_GOAL)
+    series: dict[str, dict[str, Any]] = {}
+    table = compare_planners(robot, COMPARE_START, COMPARE_GOAL, keep=series)
     plot_comparison(table, folder / "planner_comparison.png", "planners driving the real arm")
     by = {r["label"]: r for r in table}
+    plot_planner_limits(
+        series, by, np.asarray(robot.model.effortLimit, float),
+        TIP_SPEED_LIMIT, folder / LIMITS_FIGURE,
+    )  # fmt: skip
+    effort = np.asarray(robot.model.effortLimit, float)
+    over = {
+        label: [
+            [j + 1, peak, float(effort[j])]
+            for j, peak in enumerate(row["peak_torque_per_joint_Nm"])
+            if peak > effort[j]
+        ]
+        for label, row in by.items()
+    }
+    over_text = "; ".join(
+        f"{label}: " + ", ".join(f"joint {j} {peak:.4g} > {limit:g} N m" for j, peak, limit in found)
+        for label, found in over.items()
+        if found
+    )
+    for label in ("bisection, 1 s/point", "linear, 0.3 m/s", "bisection, 0.3 m/s", "smooth (ours)"):
+        row, s = by[label], series[label]
+        motions.append({
+            "claim": "ours-smooth" if label == "smooth (ours)" else "3.3-bisection-better",
+            "title": f"planner {label}: peak tip speed {row['peak_tip_speed_m_s']:.3g} m/s, peak torque "
+            f"{row['peak_torque_Nm']:.4g} N m", "t": s["t"], "q": s["q"], "target": s["goal"],
+            "points": s["points"] if label != "smooth (ours)" else None,
+        })  # fmt: skip
     ours = by["smooth (ours)"]
     bis_paper, bis_speed, lin_speed = by["bisection, 1 s/point"], by["bisection, 0.3 m/s"], by["linear, 0.3 m/s"]
     claims.append(
@@ -361,9 +428,12 @@ def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             f"step drives the tip at {bis_paper['peak_tip_speed_m_s']:.3g} m/s, over table 1's 0.3 m/s; timed to "
             f"respect 0.3 m/s it captures at {bis_speed['capture_time_s']:.3g} s against the line's "
             f"{lin_speed['capture_time_s']:.3g} s, with peak torques of {bis_speed['peak_torque_Nm']:.4g} and "
-            f"{lin_speed['peak_torque_Nm']:.4g} N m (both start and stop abruptly). The paper's own example, "
+            f"{lin_speed['peak_torque_Nm']:.4g} N m (both start and stop abruptly); "
+            f"{'over the URDF effort limits: ' + over_text if over_text else 'all within the URDF effort limits'}. "
+            "The paper's own example, "
             "(0,0,0) -> (10,10,10), is 14.4 m beyond the 3 m arm's reach",
-            figures=["planner_comparison.png"], numbers={"comparison": table},
+            figures=["planner_comparison.png", LIMITS_FIGURE],
+            numbers={"comparison": table, "over_effort_limits": {k: v for k, v in over.items() if v}},
         )
     )  # fmt: skip
     same_speed = [lin_speed, bis_speed]
@@ -382,16 +452,16 @@ def _planner_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             f"{bis_speed['peak_power_W']:.4g}), capture at {ours['capture_time_s']:.3g} s (line "
             f"{lin_speed['capture_time_s']:.3g} s, bisection {bis_speed['capture_time_s']:.3g} s; the line at 1 s per "
             f"point {by['linear, 1 s/point']['capture_time_s']:.3g} s), final error {ours['final_error_m']:.2g} m",
-            figures=["planner_comparison.png"], numbers=ours,
+            figures=["planner_comparison.png", LIMITS_FIGURE], numbers=ours,
         )
     )  # fmt: skip
     return {"comparison": table}
 
 
-def _fixed_base_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+def _fixed_base_claim(claims: list[Claim], robot, folder: Path, shown: list[dict[str, Any]]) -> dict[str, Any]:
     from ..model.floating import DEFAULT_SATELLITE_MASS, load_floating_robot
     from ..plots import plot_mass_sweep
-    from .fixed_base import fixed_base_check, paper_motions, tracked_miss
+    from .fixed_base import fixed_base_check, floating_rows, paper_motions, tracked_miss
 
     motions = paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL)
     found = fixed_base_check(robot, motions)
@@ -404,6 +474,13 @@ def _fixed_base_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any
         "the fixed-base plans on a free satellite", tolerance=CAPTURE_TOLERANCE, default=DEFAULT_SATELLITE_MASS,
     )  # fmt: skip
     default = found["default"]
+    name = "sec. 2.2 quintic"
+    t, q, base = floating_rows(load_floating_robot(with_visuals=False), *motions[name][:2])
+    shown.append({
+        "claim": "fixed-base", "title": f"{name} plan with the {DEFAULT_SATELLITE_MASS:g} kg satellite free: it turns "
+        f"{np.degrees(default[name]['max_rotation_rad']):.3g} deg, the tool misses the target by "
+        f"{default[name]['miss_m']:.3g} m", "t": t, "q": q, "target": INVERSE_TARGET, "base_pose": base,
+    })  # fmt: skip
     holds = all(r["miss_m"] <= CAPTURE_TOLERANCE for r in default.values())
     worst = max(default, key=lambda name: default[name]["miss_m"])
     parts = "; ".join(
@@ -433,101 +510,23 @@ def _fixed_base_claim(claims: list[Claim], robot, folder: Path) -> dict[str, Any
     return found
 
 
-def reproduce(out_dir: str | Path = "reproduction") -> dict[str, Any]:
-    """Reproduce the paper into ``out_dir`` (``report.md``, ``report.json``, figures).
+def run_claims(work: Path, robot, claims: list[Claim], motions: list[dict[str, Any]]) -> dict[str, Any]:
+    """Check the claims after the model's (verification, simulations, sec. 2.2, planners, fixed base).
 
-    The folder is built in a temporary folder beside it and renamed into place at the end, so
-    an interrupted run leaves no half-written report. An existing ``out_dir`` is replaced only
-    when it is empty or an earlier reproduction holding nothing else; see
-    :mod:`spacearm_pin.reproduce.folder`.
+    Args:
+        work: the folder the figures are written into.
+        robot: the arm (fixed base, zero gravity).
+        claims: appended to, one :class:`Claim` per claim.
+        motions: appended to, the motions to show in 3-D
+            (see :func:`~spacearm_pin.reproduce.scenes.build_scenes`).
 
     Returns:
-        The JSON report (``claims``, ``figures`` and every number).
-
-    Raises:
-        OutputError: ``out_dir`` cannot be used or written (checked before any work).
+        The results, JSON-ready, by part.
     """
-    start = time.perf_counter()
-    target = resolve_target(out_dir)
-    # what reads the URDF comes before anything is created: a URDF error leaves nothing
-    robot = load_robot(with_visuals=False)
-    claims: list[Claim] = []
-    _model_claims(claims)
-    work = work_folder_name(target)
-    try:
-        create_work_folder(work)
-        with at_once():  # the figures go straight into the work folder, which is swapped in as a whole
-            report = _build(work, robot, claims, out_dir, start)
-        raise_if_interrupted()  # a signal whose interrupt a library swallowed: no swap
-        swap_into_place(work, out_dir)
-    except OutputError as exc:  # a figure that could not be written: name the folder asked for
-        shutil.rmtree(work, ignore_errors=True)
-        if exc.path == os.fspath(out_dir):
-            raise
-        raise OutputError(out_dir, exc.reason) from None
-    except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
-        raise
-    report["out_dir"] = str(out_dir)
-    return report
-
-
-def _build(work: Path, robot, claims: list[Claim], out_dir: str | Path, start: float) -> dict[str, Any]:
-    """Run the other checks and write the figures, ``report.md`` and (last) ``report.json`` into ``work``."""
-    results = {
-        "dynamics": _dynamics_claims(claims, robot),
+    return {
+        "dynamics": _dynamics_claims(claims, robot, work),
         "simulations": _sim_claims(claims, robot, work),
-        "inverse_problem": _inverse_claim(claims, robot, work),
-        "planners": _planner_claims(claims, robot, work),
-        "fixed_base": _fixed_base_claim(claims, robot, work),
+        "inverse_problem": _inverse_claim(claims, robot, work, motions),
+        "planners": _planner_claims(claims, robot, work, motions),
+        "fixed_base": _fixed_base_claim(claims, robot, work, motions),
     }
-    report = {
-        MARK_KEY: MARK_VALUE,
-        "paper": "Wang Yiquan et al., Numerical simulation of trajectory planning for space manipulator, "
-        "Spacecraft Environment Engineering 36(1):40-46, 2019",
-        "claims": [_round(c.__dict__) for c in claims],
-        "results": _round(results),
-        "seconds": time.perf_counter() - start,
-    }
-    try:
-        (work / "report.md").write_text(_markdown(claims, report), encoding="utf-8")
-        report[FILES_KEY] = sorted({*os.listdir(work), REPORT_NAME})
-        (work / REPORT_NAME).write_text(json.dumps(report, indent=2), encoding="utf-8")  # last: the mark
-    except OSError as exc:
-        raise OutputError(out_dir, (exc.strerror or str(exc)).lower()) from None
-    return report
-
-
-def _markdown(claims: list[Claim], report: dict[str, Any]) -> str:
-    lines = [
-        "# Reproduction of Wang et al. (2019), *Numerical simulation of trajectory planning for space manipulator*",
-        "",
-        f"Generated by `spacearm reproduce` in {report['seconds']:.1f} s. Arm: `urdf/spacearm.urdf` (table 2, "
-        "l_ic = l_i/2 assumed), zero gravity. Every number is in `report.json`.",
-        "",
-        "| claim | section | verdict |",
-        "|---|---|---|",
-    ]
-    lines += [f"| {c.claim} | {c.section} | **{c.verdict}** |" for c in claims]
-    shown: set[str] = set()
-    for c in claims:
-        lines += ["", f"## {c.section}: {c.claim}", "", f"**{c.verdict}.** {c.evidence.rstrip('.')}."]
-        for fig in dict.fromkeys(c.figures):
-            lines.append(f"\n(figure `{fig}` above)" if fig in shown else f"\n![{fig}]({fig})")
-            shown.add(fig)
-    lines += [
-        "",
-        "Sec. 2.1 torques (not printed in the paper): "
-        + ", ".join(f"tau{k + 1} = {t:g} N m" for k, t in enumerate(SIM_TORQUES))
-        + f"; second initial pose q0 = {NONZERO_POSE.tolist()} rad.",
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def format_verdicts(report: dict[str, Any]) -> str:
-    """Short terminal summary: one line per claim."""
-    width = max(len(c["verdict"]) for c in report["claims"])
-    lines = [f"reproduction written to {report['out_dir']}/ (report.md, report.json, figures)"]
-    lines += [f"  {c['verdict']:<{width}}  {c['section']:<9} {c['claim']}" for c in report["claims"]]
-    return "\n".join(lines)
