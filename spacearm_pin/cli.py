@@ -683,11 +683,17 @@ def cmd_view(args: argparse.Namespace) -> int:
         write_text_atomic(args.html, static_html(robot, motion, frame=args.frame, floating=floating))
         print(f"wrote {args.html}")
         return 0
-    from .viewer.scene import build_scene
-    from .viewer.server import MeshcatServer
+    from .viewer.page import live_page
+    from .viewer.posing import Poser
+    from .viewer.scene import build_scene, page_data
+    from .viewer.server import POSE_ENDPOINT, MeshcatServer
 
+    poser = Poser(robot, motion, frame=args.frame, floating=floating)
+    data = page_data(robot, motion)
     # SIGTERM and SIGHUP raise KeyboardInterrupt like Ctrl-C (main() installs the handlers)
-    server = MeshcatServer(args.port).start()
+    server = MeshcatServer(
+        args.port, page=lambda token: live_page(data | {"live": poser.slider_data(POSE_ENDPOINT, token)}), poser=poser
+    ).start()
     try:
         vis = build_scene(server.zmq_url, robot, motion, frame=args.frame, floating=floating)
         print(server.web_url, flush=True)

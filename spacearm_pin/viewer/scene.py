@@ -10,26 +10,25 @@ Motions come from a profile CSV as written by ``spacearm torques`` or ``spacearm
 from __future__ import annotations
 
 import contextlib
-import csv
 import io
-import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ..atomic import input_problem
-from ..exceptions import SpacearmError
-from ..finite import MAX_ROWS
 from ..model.limits import CAPTURE_TOLERANCE
 from ..model.robot import Robot
 from ..motion.profiles import motion_kinematics
+from .motion_file import (  # noqa: F401 - Motion and its reader were defined here: part of this module's interface
+    ANIMATION_FPS,
+    BASE_POSE_COLUMNS,
+    MAX_ANIMATION_FRAMES,
+    Motion,
+    MotionFileError,
+    read_motion_csv,
+)
 
-#: Animation frame rate [frames/s] (meshcat's clips are keyed by frame).
-ANIMATION_FPS = 30
-#: Most animation frames (2 minutes at 30 frames/s; each costs about 1 ms and 2 kB of page).
-#: A longer motion plays as a time-lapse: the frames are spread evenly over it.
-MAX_ANIMATION_FRAMES = 3600
 #: Most points of the drawn tool path (a longer profile's path is drawn through every k-th row).
 MAX_PATH_POINTS = 20_000
 #: Most waypoints or planner points marked with spheres (each is an object of the scene).
@@ -38,165 +37,18 @@ MAX_MARKERS = 1000
 MAX_PLAN_BYTES = 16 * 2**20
 #: Radius [m] of the waypoint and planner-point spheres.
 POINT_RADIUS = 0.035
-#: The base-pose columns of a ``--base floating`` profile.
-BASE_POSE_COLUMNS = ("base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw")
 #: Colours (0xRRGGBB) of the path, the waypoints, planner points and the capture sphere.
 #: (The tool is red in the arm's URDF: the waypoints are cyan, to tell them apart.)
 PATH_COLOR, WAYPOINT_COLOR, PLANNER_COLOR, CAPTURE_COLOR = 0x1F77B4, 0x17BECF, 0x9467BD, 0x2CA02C
+#: Scene path of the followed frame's axes (x red, y green, z blue), animated with the robot.
+TOOL_AXES_PATH = "motion/tool_axes"
+#: Length of the tool axes, as a share of the camera's distance from its target (0.3 m on the arm).
+TOOL_AXES_SHARE = 0.08
 #: Camera target [m] in the base frame, and the camera's offset from it in meshcat's y-up
 #: camera frame (x, z, -y of the base frame).
 CAMERA_TARGET, CAMERA_OFFSET = [1.4, 0.0, 0.4], [1.6, 1.5, 3.0]
 #: The demo's waypoints: tool positions [m] in the base frame.
 DEMO_WAYPOINTS = np.array([[2.5, 0.0, 0.3], [2.0, 0.8, 0.6], [2.2, -0.5, 1.0], [2.2, 0.3, 0.2]])
-
-
-class MotionFileError(SpacearmError):
-    """A motion CSV that cannot be shown.
-
-    Attributes:
-        path: the file.
-        reason: what is wrong.
-    """
-
-    def __init__(self, path: str | Path, reason: str):
-        self.path = str(path)
-        self.reason = reason
-        super().__init__(f"{self.path}: {reason}")
-
-
-@dataclass(frozen=True)
-class Motion:
-    """A motion to show.
-
-    Attributes:
-        t: times [s], shape (N,), increasing.
-        q: joint angles [rad], shape (N, 3).
-        waypoints: tool positions [m] to mark, shape (K, 3).
-        planner_points: extra points [m] to mark (e.g. a planner's), shape (M, 3).
-        target: the goal [m] around which the capture tolerance is drawn, or ``None``.
-        base_pose: with the satellite free (a ``--base floating`` profile), base_link's pose in the
-            inertial frame at each row, origin [m] and quaternion (qx, qy, qz, qw), shape (N, 7);
-            ``None`` for a fixed base.
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    waypoints: np.ndarray
-    planner_points: np.ndarray
-    target: np.ndarray | None
-    base_pose: np.ndarray | None = None
-
-    def base_at(self, time: float | np.ndarray) -> np.ndarray:
-        """Base pose (7,) or (F, 7) at a time [s] or times (F,): positions interpolated, quaternions normalised."""
-        assert self.base_pose is not None
-        pose = np.stack([np.interp(time, self.t, self.base_pose[:, j]) for j in range(7)], axis=-1)
-        pose[..., 3:7] /= np.linalg.norm(pose[..., 3:7], axis=-1, keepdims=True)
-        return pose
-
-    def at(self, time: float | np.ndarray) -> np.ndarray:
-        """Joint angles [rad] at a time [s], shape (3,), or at times of shape (F,), shape (F, 3).
-
-        Linear interpolation between rows.
-        """
-        return np.stack([np.interp(time, self.t, self.q[:, j]) for j in range(self.q.shape[1])], axis=-1)
-
-    def frame_times(self) -> tuple[np.ndarray, float]:
-        """Times [s] of the animation frames and the time-lapse factor (1: real time).
-
-        Returns:
-            ``(times, speedup)``: at :data:`ANIMATION_FPS` frames per second of the motion, or,
-            for a motion longer than :data:`MAX_ANIMATION_FRAMES` frames, that many frames
-            spread evenly over it, played ``speedup`` times faster than the motion.
-        """
-        duration = float(self.t[-1] - self.t[0])
-        frames = int(np.floor(duration * ANIMATION_FPS)) + 1 if duration * ANIMATION_FPS < MAX_ANIMATION_FRAMES else 0
-        if frames:
-            return self.t[0] + np.arange(frames) / ANIMATION_FPS, 1.0
-        times = np.linspace(self.t[0], self.t[-1], MAX_ANIMATION_FRAMES)
-        return times, duration / ((MAX_ANIMATION_FRAMES - 1) / ANIMATION_FPS)
-
-
-def _joint_column_count(header: list[str]) -> int:
-    """How many consecutive joint columns ``q1, q2, ...`` a header has."""
-    count = 0
-    while f"q{count + 1}" in header:
-        count += 1
-    return count
-
-
-def read_motion_csv(path: str | Path) -> Motion:
-    """Read a profile CSV with ``t,q1..qN`` (UTF-8, a byte-order mark ignored).
-
-    The file is streamed: only those columns are kept, at most
-    :data:`~spacearm_pin.finite.MAX_ROWS` rows. Whether N matches the robot is the caller's
-    check (:func:`check_motion_joints`).
-
-    Raises:
-        MotionFileError: missing file, no ``t`` or ``q1`` column, a gap in ``q1..qN``, a bad
-            cell, fewer than two rows, too many rows, times not increasing.
-    """
-    problem = input_problem(path)
-    if problem is not None:
-        shown = str(path) if str(path).strip() else "''"
-        raise MotionFileError(shown, f"{problem} (expected a profile CSV with t,q1..qN)")
-    path = Path(path)
-    values: list[list[float]] = []
-    lines: list[int] = []
-    names: list[str] = []
-    try:  # streamed: only t and the q columns are kept; utf-8-sig: a byte-order mark is no part of the header
-        with open(path, encoding="utf-8-sig", newline="") as handle:
-            reader = csv.reader(handle)
-            cols: list[int] | None = None
-            for row in reader:
-                if not (row and any(c.strip() for c in row)):
-                    continue
-                if cols is None:
-                    header = [h.strip().lower() for h in row]
-                    count = _joint_column_count(header)
-                    missing = [c for c in ("t", "q1") if c not in header]
-                    if missing:
-                        raise MotionFileError(
-                            path, f"missing column(s) {', '.join(missing)} (expected at least t,q1..qN)"
-                        )
-                    names = ["t", *(f"q{k + 1}" for k in range(count))]
-                    if all(c in header for c in BASE_POSE_COLUMNS):
-                        names += list(BASE_POSE_COLUMNS)
-                    stray = sorted(h for h in header if h[:1] == "q" and h[1:].isdigit() and h not in names)
-                    if stray:
-                        raise MotionFileError(
-                            path, f"column {stray[0]} without the columns before it (expected q1..qN)"
-                        )
-                    twice = [c for c in names if header.count(c) > 1]
-                    if twice:
-                        raise MotionFileError(path, f"column {twice[0]} appears twice in the header")
-                    cols = [header.index(c) for c in names]
-                    continue
-                number = reader.line_num
-                try:
-                    record = [float(row[c]) for c in cols]
-                except (ValueError, IndexError):
-                    raise MotionFileError(path, f"row {number}: expected numbers in {','.join(names)}") from None
-                if not all(math.isfinite(x) for x in record):
-                    raise MotionFileError(path, f"row {number}: a value is not finite")
-                values.append(record)
-                lines.append(number)
-                if len(values) > MAX_ROWS:
-                    raise MotionFileError(path, f"has more than MAX_ROWS = {MAX_ROWS} rows")
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise MotionFileError(path, f"cannot be read ({exc})") from None
-    if cols is None:
-        raise MotionFileError(path, "is empty (expected a header with t,q1..qN)")
-    if len(values) < 2:
-        raise MotionFileError(path, "has fewer than two rows")
-    table = np.array(values)
-    bad = np.flatnonzero(np.diff(table[:, 0]) <= 0)
-    if bad.size:
-        raise MotionFileError(path, f"row {lines[bad[0] + 1]}: time does not increase")
-    count = len([name for name in names if name.startswith("q")])
-    base = table[:, 1 + count :] if len(names) > 1 + count else None
-    if base is not None and not np.all(np.linalg.norm(base[:, 3:7], axis=1) > 0.5):
-        raise MotionFileError(path, "a base quaternion base_qx..base_qw is not of unit norm")
-    return Motion(table[:, 0], table[:, 1 : 1 + count], np.zeros((0, 3)), np.zeros((0, 3)), None, base)
 
 
 def check_motion_joints(path: str | Path, motion: Motion, robot: Robot, robot_name: str) -> None:
@@ -288,13 +140,20 @@ def mark_motion(
     """
     if waypoints is not None:
         from ..motion.waypoints import read_waypoints
+        from .curves import match_waypoint_times
 
         read = read_waypoints(waypoints, robot.joint_names, robot.model.nv)
         check_markers(waypoints, len(read.values))
         points = read.values
+        kin = motion_kinematics(robot, frame)
         if read.kind == "q":
-            points = motion_kinematics(robot, frame).tool_position(points)
-        motion = replace(motion, waypoints=points, target=points[-1])
+            times = match_waypoint_times(motion, points)
+            points = kin.tool_position(points)
+        else:
+            times = match_waypoint_times(motion, points, kin.tool_position)
+        if read.times is not None:
+            times = read.times
+        motion = replace(motion, waypoints=points, target=points[-1], waypoint_times=times)
     if plan is not None:
         points, goal, planned_for = read_plan_json(plan)
         if robot_name is not None and planned_for is not None and planned_for != robot_name:
@@ -322,7 +181,14 @@ def demo_motion(robot: Robot) -> Motion:
     waypoints = Waypoints(Path("demo"), "xyz", DEMO_WAYPOINTS, None, list(range(2, 2 + len(DEMO_WAYPOINTS))))
     profile = profile_from_waypoints(waypoints, robot, rate=ANIMATION_FPS)
     traj = profile.trajectory
-    return Motion(traj.t, traj.q, DEMO_WAYPOINTS.copy(), np.zeros((0, 3)), DEMO_WAYPOINTS[-1].copy())
+    columns = {
+        f"{name}{j + 1}": values[:, j] for name, values in (("dq", traj.qd), ("tau", profile.tau)) for j in range(3)
+    }
+    columns |= {"tip_speed": profile.tip_speed, "power": profile.power}
+    return Motion(
+        traj.t, traj.q, DEMO_WAYPOINTS.copy(), np.zeros((0, 3)), DEMO_WAYPOINTS[-1].copy(),
+        columns=columns, waypoint_times=profile.knot_times,
+    )  # fmt: skip
 
 
 def _visualizer(zmq_url: str):
@@ -413,6 +279,19 @@ def build_scene(
     moving = floating is not None and motion.base_pose is not None
     shown = floating if moving else robot
     viz = MeshcatVisualizer(shown.model, pin.GeometryModel(), shown.visual_model)  # visuals only
+    if moving:
+        frame_id = floating.frame_id(frame)
+    else:
+        from ..model.frames import frame_index
+
+        frame_id = frame_index(robot.model, frame)
+
+    def display(node_vis, q) -> None:  # the robot and the tool axes at one configuration
+        viz.viewer = node_vis
+        viz.display(q)
+        pin.updateFramePlacement(shown.model, viz.data, frame_id)
+        node_vis[TOOL_AXES_PATH].set_transform(viz.data.oMf[frame_id].homogeneous)
+        viz.viewer = vis
 
     def configurations(time):
         q = motion.at(time).reshape(-1, motion.q.shape[1])
@@ -442,25 +321,64 @@ def build_scene(
             g.Sphere(CAPTURE_TOLERANCE), g.MeshLambertMaterial(color=CAPTURE_COLOR, opacity=0.35, transparent=True)
         )
         node.set_transform(tf.translation_matrix(motion.target))
+        node = vis["motion/capture_tolerance/outline"]  # its wireframe: seen around the waypoint sphere inside it
+        node.set_object(g.Sphere(CAPTURE_TOLERANCE), g.MeshBasicMaterial(color=CAPTURE_COLOR, wireframe=True))
+    _draw_axes(vis[TOOL_AXES_PATH], TOOL_AXES_SHARE * float(np.linalg.norm(offset)))
     if pose_time is not None:
-        viz.display(configurations(pose_time)[0])
+        display(vis, configurations(pose_time)[0])
         return vis
-    viz.display(configurations(motion.t[0])[0])
+    display(vis, configurations(motion.t[0])[0])
     anim = meshcat.animation.Animation(default_framerate=ANIMATION_FPS)
     times, _ = motion.frame_times()
     for index, q in enumerate(configurations(times)):
         with anim.at_frame(vis, index) as frame_vis:
-            viz.viewer = frame_vis
-            viz.display(q)
-    viz.viewer = vis
+            display(frame_vis, q)
     vis.set_animation(anim, play=True, repetitions=1)
     return vis
+
+
+def _draw_axes(node, length: float) -> None:
+    """Three cylinders along x (red), y (green), z (blue) of a node's frame, each ``length`` [m] long."""
+    import meshcat.geometry as g
+    import meshcat.transformations as tf
+
+    radius = length / 30
+    turns = {
+        "x": tf.rotation_matrix(-np.pi / 2, [0, 0, 1]),
+        "y": np.eye(4),
+        "z": tf.rotation_matrix(np.pi / 2, [1, 0, 0]),
+    }
+    for (name, turn), color in zip(turns.items(), (0xE00000, 0x00B000, 0x0040FF), strict=True):
+        axis = node[name]
+        axis.set_object(g.Cylinder(length, radius), g.MeshLambertMaterial(color=color))
+        axis.set_transform(turn @ tf.translation_matrix([0, length / 2, 0]))  # meshcat's cylinders lie along y
+
+
+def page_data(robot: Robot, motion: Motion | None) -> dict:
+    """What the page's script needs besides the scene: the curves and the tool axes' path.
+
+    Returns:
+        ``{"curves": ..., "axes_path": [...] or None, "axes_visible": True}`` (see
+        :func:`~spacearm_pin.viewer.curves.motion_curves`); an empty scene has neither.
+    """
+    from .curves import motion_curves
+
+    if motion is None:
+        return {"curves": None, "axes_path": None, "axes_visible": False}
+    return {
+        "curves": motion_curves(motion, robot),
+        "axes_path": ["meshcat", *TOOL_AXES_PATH.split("/")],
+        "axes_visible": True,
+    }
 
 
 def static_html(
     robot: Robot, motion: Motion | None, *, pose_time: float | None = None, frame: str | None = None, floating=None
 ) -> str:
-    """A self-contained HTML page of the scene (meshcat's static export): plays offline.
+    """A self-contained HTML page of the scene and the motion's curves (meshcat's static export): plays offline.
+
+    The curves (:mod:`~spacearm_pin.viewer.curves`) come from the motion: its angles, and the
+    velocities, torques and the rest when ``motion.columns`` has them.
 
     Args:
         robot: the robot with its visual geometry.
@@ -474,6 +392,9 @@ def static_html(
     with MeshcatServer(serve_web=False) as server:
         vis = build_scene(server.zmq_url, robot, motion, pose_time=pose_time, frame=frame, floating=floating)
         try:
-            return vis.static_html()
+            html = vis.static_html()
         finally:
             vis.window.zmq_socket.close()
+    from .page import static_page
+
+    return static_page(html, page_data(robot, motion))

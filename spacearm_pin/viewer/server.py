@@ -14,6 +14,17 @@ printing a 127.0.0.1 URL, and outlives ``Visualizer.close()``. Here the same bri
   it exists only inside this process, so no other local process can send it commands (there
   is no ZMQ port at all);
 - the tornado loop runs in a thread that :meth:`MeshcatServer.stop` ends. Nothing outlives it.
+
+With a ``page``, ``/static/`` serves the toolkit's page (:mod:`~spacearm_pin.viewer.page`: the
+scene with its curves) instead of meshcat's ``index.html``, with headers that keep it out of
+other sites' frames. With a ``poser``, ``POST /spacearm/pose`` poses the robot
+(:mod:`~spacearm_pin.viewer.posing`), under the same Host check and more, since it changes
+the scene: the request must carry the server's secret token (:attr:`MeshcatServer.token`,
+written into the page it serves) in an ``X-Spacearm-Token`` header, be ``application/json``,
+and come from no other origin (``Origin``, ``Sec-Fetch-Site``); a custom header and that
+content type also make a browser ask first (CORS preflight), which the server never grants.
+Refusals are JSON ``{"error": ...}``: 403 (Host, origin, token), 415 (content type), 400 and
+422 (the payload). The scene is changed in the server's own thread, through its scene tree.
 """
 
 from __future__ import annotations
@@ -24,6 +35,7 @@ import secrets
 import socket
 import sys
 import threading
+from collections.abc import Callable
 from typing import Any
 
 from ..exceptions import SpacearmError, SpacearmRuntimeError
@@ -35,6 +47,17 @@ LOOPBACK = "127.0.0.1"
 DEFAULT_PORT, PORT_ATTEMPTS = 7000, 100
 #: Seconds to wait for the server thread to start or stop.
 THREAD_TIMEOUT = 10.0
+#: Path of the pose endpoint (live page's joint sliders).
+POSE_ENDPOINT = "/spacearm/pose"
+#: Header carrying the server's token on a pose request.
+TOKEN_HEADER = "X-Spacearm-Token"
+#: Headers of the served page: never cached, never inside another site's frame.
+PAGE_HEADERS = {
+    "Cache-Control": "no-store",
+    "X-Frame-Options": "DENY",
+    "Content-Security-Policy": "frame-ancestors 'none'",
+    "Referrer-Policy": "no-referrer",
+}
 
 
 class PortError(SpacearmError):
@@ -82,12 +105,78 @@ def log_line(message: str) -> None:
     print(f"spacearm view: {one_line(message)}", file=sys.stderr, flush=True)
 
 
-def _quiet_app(bridge, hosts: set[str]):
+class _BridgeWindow:
+    """A meshcat ``ViewerWindow`` that applies commands to the bridge itself, in the server's thread.
+
+    The scene tree is updated and the command forwarded to every open page, as the bridge does
+    for a ZMQ command (which cannot be sent from the thread that answers it).
+    """
+
+    def __init__(self, bridge):
+        self.bridge = bridge
+
+    def send(self, command) -> None:
+        import umsgpack
+        from meshcat.servers.tree import find_node
+
+        data = command.lower()
+        if data["type"] != "set_transform":
+            raise ValueError(f"only set_transform is applied directly, not {data['type']}")
+        frames = [data["type"].encode("utf-8"), data["path"].encode("utf-8"), umsgpack.packb(data)]
+        path = [part for part in data["path"].split("/") if part]
+        self.bridge.forward_to_websockets(frames)
+        find_node(self.bridge.tree, path).transform = frames[2]
+
+
+def _pose_handler(bridge, hosts: set[str], token: str, poser: Callable, refuse_foreign_host: Callable):
+    """The request handler of :data:`POSE_ENDPOINT` (see the module's docstring for what it refuses)."""
+    import hmac
+
+    import meshcat
+    import tornado.web
+
+    from .posing import PoseRequestError
+
+    vis = meshcat.Visualizer(window=_BridgeWindow(bridge))
+
+    class PoseHandler(tornado.web.RequestHandler):
+        def prepare(self):
+            refuse_foreign_host(self)
+            origin = self.request.headers.get("Origin")
+            if origin is not None and origin.lower() not in {f"http://{host}" for host in hosts}:
+                raise tornado.web.HTTPError(403, reason="cross-origin request refused")
+            if self.request.headers.get("Sec-Fetch-Site", "same-origin") not in ("same-origin", "none"):
+                raise tornado.web.HTTPError(403, reason="cross-site request refused")
+            given = self.request.headers.get(TOKEN_HEADER, "")
+            if not hmac.compare_digest(given.encode("utf-8", "replace"), token.encode("utf-8")):
+                raise tornado.web.HTTPError(403, reason=f"missing or wrong {TOKEN_HEADER}")
+
+        def post(self):
+            kind = self.request.headers.get("Content-Type", "").split(";")[0].strip().lower()
+            if kind != "application/json":
+                raise tornado.web.HTTPError(415, reason="expected Content-Type: application/json")
+            try:
+                q = poser.parse(self.request.body)
+            except PoseRequestError as exc:
+                raise tornado.web.HTTPError(exc.status, reason=exc.message) from None
+            self.set_header("Cache-Control", "no-store")
+            self.finish(poser(vis, q))
+
+        def write_error(self, status_code, **kwargs):
+            self.finish({"error": one_line(self._reason)})
+
+    return PoseHandler
+
+
+def _quiet_app(bridge, hosts: set[str], *, page: Callable[[str], str] | None = None, poser=None, token: str = ""):
     """Meshcat's web application on loopback Host headers only, without its prints and access log.
 
     Args:
         bridge: the ``ZMQWebSocketBridge``.
         hosts: accepted ``Host`` values (filled in once the port is bound).
+        page: the page served at ``/static/`` (called with ``token``); ``None``: meshcat's own.
+        poser: the pose endpoint's :class:`~spacearm_pin.viewer.posing.Poser`; ``None``: no endpoint.
+        token: the server's secret, required on pose requests.
     """
     import logging
 
@@ -134,14 +223,28 @@ def _quiet_app(bridge, hosts: set[str]):
         def on_close(self):
             self.bridge.websocket_pool.discard(self)
 
+    class PageHandler(tornado.web.RequestHandler):
+        def prepare(self):
+            refuse_foreign_host(self)
+
+        def get(self):
+            for name, value in PAGE_HEADERS.items():
+                self.set_header(name, value)
+            self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.finish(page(token))
+
     logging.getLogger("tornado.access").setLevel(logging.ERROR)
     logging.getLogger("tornado.general").setLevel(logging.ERROR)
-    return tornado.web.Application(
-        [
-            (r"/static/(.*)", LoopbackStaticHandler, {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
-            (r"/", QuietWebSocketHandler, {"bridge": bridge}),
-        ]
-    )
+    routes: list[tuple] = []
+    if page is not None:
+        routes.append((r"/static/(?:index\.html)?", PageHandler))
+    if poser is not None:
+        routes.append((POSE_ENDPOINT, _pose_handler(bridge, hosts, token, poser, refuse_foreign_host)))
+    routes += [
+        (r"/static/(.*)", LoopbackStaticHandler, {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
+        (r"/", QuietWebSocketHandler, {"bridge": bridge}),
+    ]
+    return tornado.web.Application(routes)
 
 
 class MeshcatServer:
@@ -150,14 +253,23 @@ class MeshcatServer:
     Args:
         port: web port; ``None`` takes the first free one from :data:`DEFAULT_PORT`.
         serve_web: listen for browsers; ``False`` only takes ZMQ commands (static export).
+        page: the page to serve at ``/static/``, from the server's token (``None``: meshcat's).
+        poser: serve :data:`POSE_ENDPOINT` with this :class:`~spacearm_pin.viewer.posing.Poser`.
+
+    Attributes:
+        token: a fresh secret of this server, required on pose requests.
 
     Raises:
         PortError: the given port is busy or invalid, or no port was free.
     """
 
-    def __init__(self, port: int | None = None, *, serve_web: bool = True):
+    def __init__(
+        self, port: int | None = None, *, serve_web: bool = True, page: Callable[[str], str] | None = None, poser=None
+    ):
         self._requested = None if port is None else check_port(port)
         self._serve_web = serve_web
+        self._page, self._poser = page, poser
+        self.token = secrets.token_urlsafe(32)
         self._thread: threading.Thread | None = None
         self._ready = threading.Event()
         self._error: BaseException | None = None
@@ -212,7 +324,7 @@ class MeshcatServer:
             bridge.tree = SceneTree()
             bridge.capture_pending = False
             hosts: set[str] = set()
-            bridge.app = _quiet_app(bridge, hosts)
+            bridge.app = _quiet_app(bridge, hosts, page=self._page, poser=self._poser, token=self.token)
             bridge.ioloop = tornado.ioloop.IOLoop.current()
             if self._serve_web:
                 self._http, self.port = self._bind_web(bridge.app)
