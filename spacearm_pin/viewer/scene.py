@@ -40,6 +40,9 @@ POINT_RADIUS = 0.035
 #: Colours (0xRRGGBB) of the path, the waypoints, planner points and the capture sphere.
 #: (The tool is red in the arm's URDF: the waypoints are cyan, to tell them apart.)
 PATH_COLOR, WAYPOINT_COLOR, PLANNER_COLOR, CAPTURE_COLOR = 0x1F77B4, 0x17BECF, 0x9467BD, 0x2CA02C
+#: Opacity of the capture sphere: the waypoint inside it shows through, the sphere stands out of the
+#: background as a halo 15 mm wide around the waypoint's sphere (about 14 px across at the default distance).
+CAPTURE_OPACITY = 0.5
 #: Scene path of the followed frame's axes (x red, y green, z blue), animated with the robot.
 TOOL_AXES_PATH = "motion/tool_axes"
 #: Length of the tool axes, as a share of the camera's distance from its target (0.3 m on the arm).
@@ -318,11 +321,10 @@ def build_scene(
     if motion.target is not None:
         node = vis["motion/capture_tolerance"]
         node.set_object(
-            g.Sphere(CAPTURE_TOLERANCE), g.MeshLambertMaterial(color=CAPTURE_COLOR, opacity=0.35, transparent=True)
+            g.Sphere(CAPTURE_TOLERANCE),
+            g.MeshLambertMaterial(color=CAPTURE_COLOR, opacity=CAPTURE_OPACITY, transparent=True),
         )
         node.set_transform(tf.translation_matrix(motion.target))
-        node = vis["motion/capture_tolerance/outline"]  # its wireframe: seen around the waypoint sphere inside it
-        node.set_object(g.Sphere(CAPTURE_TOLERANCE), g.MeshBasicMaterial(color=CAPTURE_COLOR, wireframe=True))
     _draw_axes(vis[TOOL_AXES_PATH], TOOL_AXES_SHARE * float(np.linalg.norm(offset)))
     if pose_time is not None:
         display(vis, configurations(pose_time)[0])
@@ -354,19 +356,27 @@ def _draw_axes(node, length: float) -> None:
         axis.set_transform(turn @ tf.translation_matrix([0, length / 2, 0]))  # meshcat's cylinders lie along y
 
 
-def page_data(robot: Robot, motion: Motion | None) -> dict:
+def page_data(robot: Robot, motion: Motion | None, pose_time: float | None = None) -> dict:
     """What the page's script needs besides the scene: the curves and the tool axes' path.
+
+    Args:
+        robot: the robot.
+        motion: the motion (``None``: an empty scene).
+        pose_time: the time [s] of a still pose (the plots' cursor stays there), or ``None``.
 
     Returns:
         ``{"curves": ..., "axes_path": [...] or None, "axes_visible": True}`` (see
-        :func:`~spacearm_pin.viewer.curves.motion_curves`); an empty scene has neither.
+        :func:`~spacearm_pin.viewer.curves.motion_curves`; ``curves["time"]["pose"]`` is
+        ``pose_time``); an empty scene has neither.
     """
     from .curves import motion_curves
 
     if motion is None:
         return {"curves": None, "axes_path": None, "axes_visible": False}
+    curves = motion_curves(motion, robot)
+    curves["time"]["pose"] = pose_time
     return {
-        "curves": motion_curves(motion, robot),
+        "curves": curves,
         "axes_path": ["meshcat", *TOOL_AXES_PATH.split("/")],
         "axes_visible": True,
     }
@@ -397,4 +407,4 @@ def static_html(
             vis.window.zmq_socket.close()
     from .page import static_page
 
-    return static_page(html, page_data(robot, motion))
+    return static_page(html, page_data(robot, motion, pose_time))

@@ -24,6 +24,7 @@
   function animator() { return (typeof viewer !== "undefined" && viewer.animator) || null; }
   function motionTime() {
     const a = animator();
+    if (C.time.pose !== null && C.time.pose !== undefined && !(a && a.actions.length)) return C.time.pose;  // a still pose
     return C.time.t0 + C.time.speedup * (a ? a.time : 0);
   }
   function seekMotion(t) {
@@ -116,7 +117,7 @@
     for (const t of niceTicks(t0, t1, 6)) {
       g.beginPath(); g.moveTo(X(t), y0); g.lineTo(X(t), y1); g.stroke(); g.fillText(fmt(t), X(t), y1 + 3);
     }
-    g.textAlign = "right"; g.fillText("t [s]", x1, y1 + 3);
+    g.textAlign = "right"; g.fillText("t [s]", x0 - 4, y1 + 3);  // under the value labels, clear of the ticks
     g.save(); g.beginPath(); g.rect(x0, y0, x1 - x0, y1 - y0); g.clip();
     g.strokeStyle = "#888"; g.setLineDash([2, 3]);
     for (const m of C.marks) { g.beginPath(); g.moveTo(X(m), y0); g.lineTo(X(m), y1); g.stroke(); }
@@ -209,7 +210,7 @@
       const name = document.createElement("span");
       name.textContent = joint.name;
       const input = Object.assign(document.createElement("input"),
-        {type: "range", min: joint.min, max: joint.max, step: (joint.max - joint.min) / 1000, value: q[k]});
+        {type: "range", min: joint.min, max: joint.max, step: "any", value: q[k]});
       const value = document.createElement("output");
       const show = () => { value.textContent = `${(+input.value).toFixed(3)} ${joint.unit}`; };
       show();
