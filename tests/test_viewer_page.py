@@ -169,7 +169,9 @@ def test_the_page_is_one_offline_file(pages):
 
 @needs_chromium
 def test_plots_are_drawn(pages, tmp_path):
-    shots = {name: screenshot(pages[name].as_uri(), tmp_path / f"{name}.png", tmp_path / name) for name in pages}
+    shots = {
+        name: screenshot(pages[name].as_uri(), tmp_path / f"{name}.png", tmp_path / name) for name in ("demo", "empty")
+    }
     width = shots["demo"].shape[1]
     side = slice(int(0.6 * width), width)  # the plots' column
     assert changed_share(shots["demo"][:, side], shots["empty"][:, side]) > 0.05

@@ -26,13 +26,15 @@ import re
 from pathlib import Path
 from typing import Any
 
+from ..exceptions import SpacearmRuntimeError
+
 #: Folder of the page's script and style sheet (shipped inside the package).
 ASSETS = Path(__file__).with_name("assets")
 #: meshcat's scene element in its static export, replaced by the page's layout.
 _PANE = re.compile(r'<div id="meshcat-pane">\s*</div>')
 
 
-class PageError(RuntimeError):
+class PageError(SpacearmRuntimeError):
     """meshcat's static export does not have the element the page is built around (another meshcat version)."""
 
 

@@ -18,13 +18,9 @@ printing a 127.0.0.1 URL, and outlives ``Visualizer.close()``. Here the same bri
 With a ``page``, ``/static/`` serves the toolkit's page (:mod:`~spacearm_pin.viewer.page`: the
 scene with its curves) instead of meshcat's ``index.html``, with headers that keep it out of
 other sites' frames. With a ``poser``, ``POST /spacearm/pose`` poses the robot
-(:mod:`~spacearm_pin.viewer.posing`), under the same Host check and more, since it changes
-the scene: the request must carry the server's secret token (:attr:`MeshcatServer.token`,
-written into the page it serves) in an ``X-Spacearm-Token`` header, be ``application/json``,
-and come from no other origin (``Origin``, ``Sec-Fetch-Site``); a custom header and that
-content type also make a browser ask first (CORS preflight), which the server never grants.
-Refusals are JSON ``{"error": ...}``: 403 (Host, origin, token), 415 (content type), 400 and
-422 (the payload). The scene is changed in the server's own thread, through its scene tree.
+(:mod:`~spacearm_pin.viewer.pose_endpoint`): the same Host check, and, since it changes the
+scene, the server's secret token (:attr:`MeshcatServer.token`, written into the page it
+serves), a JSON content type and no foreign origin.
 """
 
 from __future__ import annotations
@@ -40,6 +36,7 @@ from typing import Any
 
 from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..text import one_line
+from .pose_endpoint import TOKEN_HEADER  # noqa: F401 - part of this module's interface
 
 #: Host every socket is bound to.
 LOOPBACK = "127.0.0.1"
@@ -49,8 +46,6 @@ DEFAULT_PORT, PORT_ATTEMPTS = 7000, 100
 THREAD_TIMEOUT = 10.0
 #: Path of the pose endpoint (live page's joint sliders).
 POSE_ENDPOINT = "/spacearm/pose"
-#: Header carrying the server's token on a pose request.
-TOKEN_HEADER = "X-Spacearm-Token"
 #: Headers of the served page: never cached, never inside another site's frame.
 PAGE_HEADERS = {
     "Cache-Control": "no-store",
@@ -103,69 +98,6 @@ def loopback_hosts(port: int) -> set[str]:
 def log_line(message: str) -> None:
     """One line on stderr from the server thread (``spacearm view: ...``)."""
     print(f"spacearm view: {one_line(message)}", file=sys.stderr, flush=True)
-
-
-class _BridgeWindow:
-    """A meshcat ``ViewerWindow`` that applies commands to the bridge itself, in the server's thread.
-
-    The scene tree is updated and the command forwarded to every open page, as the bridge does
-    for a ZMQ command (which cannot be sent from the thread that answers it).
-    """
-
-    def __init__(self, bridge):
-        self.bridge = bridge
-
-    def send(self, command) -> None:
-        import umsgpack
-        from meshcat.servers.tree import find_node
-
-        data = command.lower()
-        if data["type"] != "set_transform":
-            raise ValueError(f"only set_transform is applied directly, not {data['type']}")
-        frames = [data["type"].encode("utf-8"), data["path"].encode("utf-8"), umsgpack.packb(data)]
-        path = [part for part in data["path"].split("/") if part]
-        self.bridge.forward_to_websockets(frames)
-        find_node(self.bridge.tree, path).transform = frames[2]
-
-
-def _pose_handler(bridge, hosts: set[str], token: str, poser: Callable, refuse_foreign_host: Callable):
-    """The request handler of :data:`POSE_ENDPOINT` (see the module's docstring for what it refuses)."""
-    import hmac
-
-    import meshcat
-    import tornado.web
-
-    from .posing import PoseRequestError
-
-    vis = meshcat.Visualizer(window=_BridgeWindow(bridge))
-
-    class PoseHandler(tornado.web.RequestHandler):
-        def prepare(self):
-            refuse_foreign_host(self)
-            origin = self.request.headers.get("Origin")
-            if origin is not None and origin.lower() not in {f"http://{host}" for host in hosts}:
-                raise tornado.web.HTTPError(403, reason="cross-origin request refused")
-            if self.request.headers.get("Sec-Fetch-Site", "same-origin") not in ("same-origin", "none"):
-                raise tornado.web.HTTPError(403, reason="cross-site request refused")
-            given = self.request.headers.get(TOKEN_HEADER, "")
-            if not hmac.compare_digest(given.encode("utf-8", "replace"), token.encode("utf-8")):
-                raise tornado.web.HTTPError(403, reason=f"missing or wrong {TOKEN_HEADER}")
-
-        def post(self):
-            kind = self.request.headers.get("Content-Type", "").split(";")[0].strip().lower()
-            if kind != "application/json":
-                raise tornado.web.HTTPError(415, reason="expected Content-Type: application/json")
-            try:
-                q = poser.parse(self.request.body)
-            except PoseRequestError as exc:
-                raise tornado.web.HTTPError(exc.status, reason=exc.message) from None
-            self.set_header("Cache-Control", "no-store")
-            self.finish(poser(vis, q))
-
-        def write_error(self, status_code, **kwargs):
-            self.finish({"error": one_line(self._reason)})
-
-    return PoseHandler
 
 
 def _quiet_app(bridge, hosts: set[str], *, page: Callable[[str], str] | None = None, poser=None, token: str = ""):
@@ -239,7 +171,9 @@ def _quiet_app(bridge, hosts: set[str], *, page: Callable[[str], str] | None = N
     if page is not None:
         routes.append((r"/static/(?:index\.html)?", PageHandler))
     if poser is not None:
-        routes.append((POSE_ENDPOINT, _pose_handler(bridge, hosts, token, poser, refuse_foreign_host)))
+        from .pose_endpoint import pose_handler
+
+        routes.append((POSE_ENDPOINT, pose_handler(bridge, hosts, token, poser, refuse_foreign_host)))
     routes += [
         (r"/static/(.*)", LoopbackStaticHandler, {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
         (r"/", QuietWebSocketHandler, {"bridge": bridge}),

@@ -157,7 +157,8 @@
     if (t !== drawnTime) {
       panels.forEach((p) => drawCursor(p, t));
       drawnTime = t;
-      if (timeLabel) timeLabel.textContent = `t = ${t.toFixed(2)} s`;
+      const lapse = C.time.speedup > 1 ? ` (time-lapse: the animation plays ${C.time.speedup.toPrecision(3)}x faster)` : "";
+      if (timeLabel) timeLabel.textContent = `t = ${t.toFixed(2)} s${lapse}`;
     }
     requestAnimationFrame(tick);
   }
