@@ -137,6 +137,7 @@ _ELSEWHERE = {
     "WaypointError": "motion.waypoints",
     "MotionFileError": "viewer.scene",
     "PortError": "viewer.server",
+    "PoseRequestError": "viewer.posing",
 }
 
 

@@ -58,8 +58,12 @@ class Browser:
             self.close()
             raise AssertionError("Chromium printed no DevTools address")
         port = int(re.search(r":(\d+)/", endpoint).group(1))
-        targets = json.loads(urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=WAIT).read())
-        page = next(t for t in targets if t["type"] == "page")
+        page = None
+        while page is None:  # the page's target may come a moment after the browser's
+            assert time.monotonic() < deadline, "Chromium opened no page"
+            targets = json.loads(urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=WAIT).read())
+            page = next((t for t in targets if t["type"] == "page" and "webSocketDebuggerUrl" in t), None)
+            time.sleep(0 if page else 0.1)
         self.loop = asyncio.new_event_loop()
         self.next_id = 0
         from tornado.websocket import websocket_connect
@@ -91,8 +95,14 @@ class Browser:
 
     def wait_for(self, expression: str):
         deadline = time.monotonic() + WAIT
-        while not self.js(f"Boolean({expression})"):
-            assert time.monotonic() < deadline, f"timed out waiting for {expression}"
+        while True:
+            try:  # while the page loads, its context may not be there yet
+                if self.js(f"Boolean({expression})"):
+                    return
+                last = "false"
+            except AssertionError as exc:
+                last = str(exc)
+            assert time.monotonic() < deadline, f"timed out waiting for {expression}: {last}"
             time.sleep(0.1)
 
     def frames(self, count: int = 3) -> None:
@@ -271,11 +281,15 @@ def test_live_sliders_pose_the_robot_and_read_the_tool(browser, tmp_path):
                 f"(() => {{ const s = document.querySelectorAll('#spacearm-sliders input')[{k}];"
                 f" s.value = {value}; s.dispatchEvent(new Event('input')); }})()"
             )
-        page.wait_for("/\\(.*\\) m in base_link/.test(document.getElementById('spacearm-tool').textContent)")
-        time.sleep(0.5)  # the last slider's request
+        sliders = "Array.from(document.querySelectorAll('#spacearm-sliders input')).map(s => +s.value)"
+        page.wait_for(  # the last slider's answer is in
+            f"!spacearmPage.state.posing && spacearmPage.state.lastPose"
+            f" && JSON.stringify(spacearmPage.state.lastPose.q) === JSON.stringify({sliders})"
+        )
         text = page.js("document.getElementById('spacearm-tool').textContent")
+        assert text.endswith(" m in base_link"), text
         shown = [float(x) for x in re.search(r"\((.*)\)", text).group(1).split(",")]
-        posted = page.js("Array.from(document.querySelectorAll('#spacearm-sliders input')).map(s => +s.value)")
+        posted = page.js(sliders)
         np.testing.assert_allclose(posted, q, atol=1e-12)
         expected = motion_kinematics(load_robot(with_visuals=False)).tool_position(np.array(q))
         np.testing.assert_allclose(shown, expected, atol=1e-4)  # the page shows 4 decimals

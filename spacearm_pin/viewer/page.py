@@ -34,10 +34,6 @@ ASSETS = Path(__file__).with_name("assets")
 _PANE = re.compile(r'<div id="meshcat-pane">\s*</div>')
 
 
-class PageError(SpacearmRuntimeError):
-    """meshcat's static export does not have the element the page is built around (another meshcat version)."""
-
-
 def _asset(name: str) -> str:
     return (ASSETS / name).read_text(encoding="utf-8")
 
@@ -70,12 +66,13 @@ def static_page(meshcat_html: str, data: dict[str, Any]) -> str:
         data: ``{"curves": motion_curves(...) or None, "axes_path": [...] or None, "axes_visible": bool}``.
 
     Raises:
-        PageError: the export has no ``#meshcat-pane`` element to build around.
+        SpacearmRuntimeError: the export has no ``#meshcat-pane`` element to build around (a
+            meshcat version this page does not know).
     """
     html, count = _PANE.subn(_layout(live=False), meshcat_html, count=1)
     end = html.rfind("</body>")
     if count != 1 or end < 0:
-        raise PageError('meshcat\'s static export has no <div id="meshcat-pane"> (unsupported meshcat version)')
+        raise SpacearmRuntimeError('meshcat\'s static export has no <div id="meshcat-pane"> (another meshcat version)')
     return html[:end] + _tail(data) + html[end:]
 
 

@@ -6,7 +6,7 @@
 // duration, pause()). Animation (clip) time a [s] shows the motion at t0 + speedup * a.
 //
 // Test hook (tests/test_viewer_page.py): window.spacearmPage = {motionTime(), seekMotion(t),
-// cursorX(panel), plotBox(panel), xOf(panel, t), panels, ready}.
+// cursorX(panel), plotBox(panel), xOf(panel, t), panels, state: {posing, lastPose}, ready}.
 (function () {
   "use strict";
   const D = JSON.parse(document.getElementById("spacearm-data").textContent);
@@ -19,6 +19,7 @@
   const timeLabel = document.getElementById("spacearm-time");
   const C = D.curves;
   const panels = [];
+  const state = {posing: false, lastPose: null};  // the sliders' requests: one in flight, the latest next
   let drawnTime = NaN;
 
   function animator() { return (typeof viewer !== "undefined" && viewer.animator) || null; }
@@ -192,19 +193,20 @@
     let busy = false, pending = false;
     async function post() {
       if (busy) { pending = true; return; }
-      busy = true;
+      busy = true; state.posing = true;
       try {
         const reply = await fetch(L.endpoint, {method: "POST", body: JSON.stringify({q}),
           headers: {"Content-Type": "application/json", "X-Spacearm-Token": L.token}});
         const body = await reply.json();
         if (!reply.ok) throw new Error(body.error || reply.statusText);
+        state.lastPose = body;
         const p = body.position.map((v) => v.toFixed(4)).join(", ");
         out.className = ""; out.textContent = `${body.frame} at (${p}) m in ${body.base_frame}`;
       } catch (error) {
         out.className = "spacearm-error"; out.textContent = `pose not set: ${error.message}`;
       }
       busy = false;
-      if (pending) { pending = false; post(); }
+      if (pending) { pending = false; post(); } else state.posing = false;
     }
     L.joints.forEach((joint, k) => {
       const row = document.createElement("label");
@@ -235,7 +237,7 @@
     requestAnimationFrame(tick);
   }
   window.spacearmPage = {
-    motionTime, seekMotion, panels,
+    motionTime, seekMotion, panels, state,
     cursorX: (i) => panels[i].cursorX,
     plotBox: (i) => { const r = panels[i].canvas.getBoundingClientRect(); const b = panels[i].box;
       return {left: r.left + b.left, right: r.left + b.right, top: r.top + b.top, bottom: r.top + b.bottom}; },
