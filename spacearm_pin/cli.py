@@ -869,8 +869,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     torques.set_defaults(func=cmd_torques)
 
-    view = sub.add_parser("view", help="show a motion in the browser (headless meshcat on 127.0.0.1) or as HTML")
-    view.add_argument("profile", nargs="?", metavar="PROFILE.csv", help="profile with t,q1..qN (torques/simulate)")
+    view = sub.add_parser(
+        "view", help="show a motion and its curves in the browser (headless meshcat on 127.0.0.1) or as HTML"
+    )
+    view.add_argument(
+        "profile", nargs="?", metavar="PROFILE.csv",
+        help="profile with t,q1..qN (torques/simulate); its dq, tau, tip_speed, power, kinetic, work, base "
+        "columns are plotted",
+    )  # fmt: skip
     _add_urdf_options(view)
     view.add_argument("--frame", metavar="NAME", help="frame whose path is drawn (default: tool, else the last frame)")
     _add_base_options(view)

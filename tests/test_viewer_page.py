@@ -121,7 +121,11 @@ class Browser:
 
     def close(self) -> None:
         if hasattr(self, "ws"):
-            self.ws.close()
+
+            async def shut():  # tornado closes on the loop it runs on
+                self.ws.close()
+
+            self.loop.run_until_complete(shut())
             self.loop.close()
         self.proc.kill()
         self.proc.wait()
