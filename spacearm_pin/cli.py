@@ -692,11 +692,17 @@ def cmd_view(args: argparse.Namespace) -> int:
         write_text_atomic(args.html, static_html(robot, motion, frame=args.frame, floating=floating))
         print(f"wrote {args.html}")
         return 0
-    from .viewer.scene import build_scene
-    from .viewer.server import MeshcatServer
+    from .viewer.page import live_page
+    from .viewer.posing import Poser
+    from .viewer.scene import build_scene, page_data
+    from .viewer.server import POSE_ENDPOINT, MeshcatServer
 
+    poser = Poser(robot, motion, frame=args.frame, floating=floating)
+    data = page_data(robot, motion)
     # SIGTERM and SIGHUP raise KeyboardInterrupt like Ctrl-C (main() installs the handlers)
-    server = MeshcatServer(args.port).start()
+    server = MeshcatServer(
+        args.port, page=lambda token: live_page(data | {"live": poser.slider_data(POSE_ENDPOINT, token)}), poser=poser
+    ).start()
     try:
         vis = build_scene(server.zmq_url, robot, motion, frame=args.frame, floating=floating)
         print(server.web_url, flush=True)
@@ -880,8 +886,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     torques.set_defaults(func=cmd_torques)
 
-    view = sub.add_parser("view", help="show a motion in the browser (headless meshcat on 127.0.0.1) or as HTML")
-    view.add_argument("profile", nargs="?", metavar="PROFILE.csv", help="profile with t,q1..qN (torques/simulate)")
+    view = sub.add_parser(
+        "view", help="show a motion and its curves in the browser (headless meshcat on 127.0.0.1) or as HTML"
+    )
+    view.add_argument(
+        "profile", nargs="?", metavar="PROFILE.csv",
+        help="profile with t,q1..qN (torques/simulate); its dq, tau, tip_speed, power, kinetic, work, base "
+        "columns are plotted",
+    )  # fmt: skip
     _add_urdf_options(view)
     view.add_argument("--frame", metavar="NAME", help="frame whose path is drawn (default: tool, else the last frame)")
     _add_base_options(view)

@@ -14,6 +14,13 @@ printing a 127.0.0.1 URL, and outlives ``Visualizer.close()``. Here the same bri
   it exists only inside this process, so no other local process can send it commands (there
   is no ZMQ port at all);
 - the tornado loop runs in a thread that :meth:`MeshcatServer.stop` ends. Nothing outlives it.
+
+With a ``page``, ``/static/`` serves the toolkit's page (:mod:`~spacearm_pin.viewer.page`: the
+scene with its curves) instead of meshcat's ``index.html``, with headers that keep it out of
+other sites' frames. With a ``poser``, ``POST /spacearm/pose`` poses the robot
+(:mod:`~spacearm_pin.viewer.pose_endpoint`): the same Host check, and, since it changes the
+scene, the server's secret token (:attr:`MeshcatServer.token`, written into the page it
+serves), a JSON content type and no foreign origin.
 """
 
 from __future__ import annotations
@@ -24,10 +31,12 @@ import secrets
 import socket
 import sys
 import threading
+from collections.abc import Callable
 from typing import Any
 
 from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..text import one_line
+from .pose_endpoint import TOKEN_HEADER  # noqa: F401 - part of this module's interface
 
 #: Host every socket is bound to.
 LOOPBACK = "127.0.0.1"
@@ -35,6 +44,15 @@ LOOPBACK = "127.0.0.1"
 DEFAULT_PORT, PORT_ATTEMPTS = 7000, 100
 #: Seconds to wait for the server thread to start or stop.
 THREAD_TIMEOUT = 10.0
+#: Path of the pose endpoint (live page's joint sliders).
+POSE_ENDPOINT = "/spacearm/pose"
+#: Headers of the served page: never cached, never inside another site's frame.
+PAGE_HEADERS = {
+    "Cache-Control": "no-store",
+    "X-Frame-Options": "DENY",
+    "Content-Security-Policy": "frame-ancestors 'none'",
+    "Referrer-Policy": "no-referrer",
+}
 
 
 class PortError(SpacearmError):
@@ -82,12 +100,15 @@ def log_line(message: str) -> None:
     print(f"spacearm view: {one_line(message)}", file=sys.stderr, flush=True)
 
 
-def _quiet_app(bridge, hosts: set[str]):
+def _quiet_app(bridge, hosts: set[str], *, page: Callable[[str], str] | None = None, poser=None, token: str = ""):
     """Meshcat's web application on loopback Host headers only, without its prints and access log.
 
     Args:
         bridge: the ``ZMQWebSocketBridge``.
         hosts: accepted ``Host`` values (filled in once the port is bound).
+        page: the page served at ``/static/`` (called with ``token``); ``None``: meshcat's own.
+        poser: the pose endpoint's :class:`~spacearm_pin.viewer.posing.Poser`; ``None``: no endpoint.
+        token: the server's secret, required on pose requests.
     """
     import logging
 
@@ -134,14 +155,30 @@ def _quiet_app(bridge, hosts: set[str]):
         def on_close(self):
             self.bridge.websocket_pool.discard(self)
 
+    class PageHandler(tornado.web.RequestHandler):
+        def prepare(self):
+            refuse_foreign_host(self)
+
+        def get(self):
+            for name, value in PAGE_HEADERS.items():
+                self.set_header(name, value)
+            self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.finish(page(token))
+
     logging.getLogger("tornado.access").setLevel(logging.ERROR)
     logging.getLogger("tornado.general").setLevel(logging.ERROR)
-    return tornado.web.Application(
-        [
-            (r"/static/(.*)", LoopbackStaticHandler, {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
-            (r"/", QuietWebSocketHandler, {"bridge": bridge}),
-        ]
-    )
+    routes: list[tuple] = []
+    if page is not None:
+        routes.append((r"/static/(?:index\.html)?", PageHandler))
+    if poser is not None:
+        from .pose_endpoint import pose_handler
+
+        routes.append((POSE_ENDPOINT, pose_handler(bridge, hosts, token, poser, refuse_foreign_host)))
+    routes += [
+        (r"/static/(.*)", LoopbackStaticHandler, {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
+        (r"/", QuietWebSocketHandler, {"bridge": bridge}),
+    ]
+    return tornado.web.Application(routes)
 
 
 class MeshcatServer:
@@ -150,14 +187,23 @@ class MeshcatServer:
     Args:
         port: web port; ``None`` takes the first free one from :data:`DEFAULT_PORT`.
         serve_web: listen for browsers; ``False`` only takes ZMQ commands (static export).
+        page: the page to serve at ``/static/``, from the server's token (``None``: meshcat's).
+        poser: serve :data:`POSE_ENDPOINT` with this :class:`~spacearm_pin.viewer.posing.Poser`.
+
+    Attributes:
+        token: a fresh secret of this server, required on pose requests.
 
     Raises:
         PortError: the given port is busy or invalid, or no port was free.
     """
 
-    def __init__(self, port: int | None = None, *, serve_web: bool = True):
+    def __init__(
+        self, port: int | None = None, *, serve_web: bool = True, page: Callable[[str], str] | None = None, poser=None
+    ):
         self._requested = None if port is None else check_port(port)
         self._serve_web = serve_web
+        self._page, self._poser = page, poser
+        self.token = secrets.token_urlsafe(32)
         self._thread: threading.Thread | None = None
         self._ready = threading.Event()
         self._error: BaseException | None = None
@@ -212,7 +258,7 @@ class MeshcatServer:
             bridge.tree = SceneTree()
             bridge.capture_pending = False
             hosts: set[str] = set()
-            bridge.app = _quiet_app(bridge, hosts)
+            bridge.app = _quiet_app(bridge, hosts, page=self._page, poser=self._poser, token=self.token)
             bridge.ioloop = tornado.ioloop.IOLoop.current()
             if self._serve_web:
                 self._http, self.port = self._bind_web(bridge.app)
