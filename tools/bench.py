@@ -350,7 +350,8 @@ def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:
         f"simulate --base floating, 5 s: whole process {t:.3f} s = {t / bare:.2f}x a whole process of bare "
         f"solve_ivp on the free-flyer ABA at the same tolerances ({bare:.3f} s; target {FLOATING_SIMULATE_TARGET}x)",
         f"verify --base floating, {samples} states (no structural checks; target {FLOATING_VERIFY_TARGET}x): "
-        f"in process {inside:.3f} s = {inside / loop:.2f}x a bare loop of full-system RNEA over as many states ({loop:.3f} s); "
+        f"in process {inside:.3f} s = {inside / loop:.2f}x a bare loop of full-system RNEA over as many states "
+        f"({loop:.3f} s); "
         f"whole process {v:.3f} s = {v / bare_v:.2f}x a whole process running that loop ({bare_v:.3f} s), "
         f"{v / loop:.2f}x the loop alone",
     ]
