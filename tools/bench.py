@@ -224,10 +224,13 @@ def bench_torques(repeat: int) -> list[str]:
     bare = best(lambda: script_seconds(BARE_RNEA_SCRIPT, str(default_urdf_path()), str(samples)), repeat)
     argv = ["torques", str(waypoints), "--out", str(folder / "p.csv"), "--rate", "1000"]
     t = best(lambda: process_seconds(argv), repeat)
+    floating = best(lambda: process_seconds([*argv, "--base", "floating"]), repeat)
     lines = [
         f"torques, 60 s, 4 waypoints, 1 kHz ({samples} rows): whole process {t:.3f} s = {t / bare:.2f}x a whole "
         f"process running the bare RNEA loop over as many states ({bare:.3f} s; target {TORQUES_TARGET}x); "
-        f"{t / loop:.2f}x the loop alone ({loop:.3f} s)"
+        f"{t / loop:.2f}x the loop alone ({loop:.3f} s)",
+        f"the same with --base floating (the satellite's reaction, the reduced torques): {floating:.3f} s = "
+        f"{floating / t:.2f}x the fixed base, {floating / bare:.2f}x the bare process",
     ]
     robot_waypoints = folder / "r.csv"
     robot_waypoints.write_text(ROBOT_WAYPOINTS)
