@@ -330,3 +330,26 @@ def test_floating_base_profile_moves_the_satellite(tmp_path):
         (tmp_path / f"{name}.html").write_text(html)
         shots[name] = screenshot((tmp_path / f"{name}.html").as_uri(), tmp_path / f"{name}.png", tmp_path / name)
     assert changed_share(shots["fixed"], shots["floating"]) > MIN_CHANGED_SHARE
+
+
+@pytest.mark.parametrize(
+    ("quaternion", "position", "fragment"),
+    [
+        ("0,0,0,0", "0,0,0", "row 3: the base quaternion base_qx..base_qw has norm 0"),
+        ("0,0,0.6,0", "0,0,0", "has norm 0.6"),
+        ("0,0,0,1.000002", "0,0,0", "has norm 1"),
+        ("0,0,0,1", "1e300,0,0", "row 3: the base is 1e+300 m from the inertial origin"),
+    ],
+)
+def test_a_floating_profile_with_a_bad_base_pose_is_refused(tmp_path, capsys, quaternion, position, fragment):
+    """Found by fuzzing: a quaternion of norm 0.6 passed (the check was norm > 0.5) and 1e300 m reached the page."""
+    from spacearm_pin.cli import main
+
+    profile = tmp_path / "f.csv"
+    header = "t,q1,q2,q3,base_x,base_y,base_z,base_qx,base_qy,base_qz,base_qw"
+    profile.write_text(f"{header}\n0,0,0,0,0,0,0,0,0,0,1\n1,0.1,0,0,{position},{quaternion}\n")
+    out = tmp_path / "page.html"
+    assert main(["view", str(profile), "--base", "floating", "--html", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and err.count("\n") == 1, err
+    assert not out.exists()

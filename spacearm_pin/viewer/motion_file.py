@@ -25,6 +25,10 @@ ANIMATION_FPS = 30
 #: Most animation frames (2 minutes at 30 frames/s; each costs about 1 ms and 2 kB of page).
 #: A longer motion plays as a time-lapse: the frames are spread evenly over it.
 MAX_ANIMATION_FRAMES = 3600
+#: How far from 1 a base quaternion's norm may be (the profiles write them normalised to rounding).
+QUATERNION_NORM_TOL = 1e-6
+#: Farthest base_link origin [m] from the inertial origin a motion may put (a satellite drifts by metres).
+MAX_BASE_OFFSET = 1e6
 #: The base-pose columns of a ``--base floating`` profile.
 BASE_POSE_COLUMNS = ("base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw")
 #: Per-joint columns kept for the plots when present (``dq1..dqN`` [rad/s or m/s], ``tau1..tauN``
@@ -203,8 +207,20 @@ def read_motion_csv(path: str | Path) -> Motion:
     if BASE_POSE_COLUMNS[0] in names:
         first = names.index(BASE_POSE_COLUMNS[0])
         base = table[:, first : first + len(BASE_POSE_COLUMNS)].copy()
-        if not np.all(np.linalg.norm(base[:, 3:7], axis=1) > 0.5):
-            raise MotionFileError(path, "a base quaternion base_qx..base_qw is not of unit norm")
+        norms = np.linalg.norm(base[:, 3:7], axis=1)
+        off = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOL)
+        if off.size:
+            raise MotionFileError(
+                path, f"row {lines[off[0]]}: the base quaternion base_qx..base_qw has norm {norms[off[0]]:.6g} "
+                f"(expected a unit quaternion, within {QUATERNION_NORM_TOL:g})",
+            )  # fmt: skip
+        far = np.flatnonzero(np.max(np.abs(base[:, :3]), axis=1) > MAX_BASE_OFFSET)
+        if far.size:
+            raise MotionFileError(
+                path, f"row {lines[far[0]]}: the base is {np.max(np.abs(base[far[0], :3])):.6g} m from the inertial "
+                f"origin (expected at most MAX_BASE_OFFSET = {MAX_BASE_OFFSET:g} m)",
+            )  # fmt: skip
+        base[:, 3:7] /= norms[:, None]
     kept = {name: table[:, k].copy() for k, name in enumerate(names) if k > count and name not in BASE_POSE_COLUMNS}
     q = table[:, 1 : 1 + count].copy()
     return Motion(table[:, 0].copy(), q, np.zeros((0, 3)), np.zeros((0, 3)), None, base, kept)
