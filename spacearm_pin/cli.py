@@ -639,8 +639,19 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else (None if args.html is not None else DEFAULT_OUT)
     _check_outputs({"--html": args.html}, inputs=[robot_urdf()])
     report = reproduce(out, html=args.html)
-    print(format_verdicts(report))
+    # the page written to standard output (--html /dev/stdout): the verdicts go to stderr, not into the page
+    print(format_verdicts(report), file=sys.stderr if args.html and _is_stdout(args.html) else sys.stdout)
     return 0
+
+
+def _is_stdout(path: str) -> bool:
+    """True when ``path`` names the file standard output writes to (``/dev/stdout``, a redirection's file)."""
+    import os
+
+    try:
+        return os.path.samestat(os.stat(path), os.fstat(sys.stdout.fileno()))
+    except (OSError, ValueError):
+        return False
 
 
 def cmd_view(args: argparse.Namespace) -> int:

@@ -315,3 +315,16 @@ def test_read_annotations_of_another_png_is_empty(tmp_path):
     fig.savefig(path)
     plt.close(fig)
     assert read_annotations(path) == []
+
+
+def test_a_page_on_standard_output_sends_the_verdicts_to_stderr(tmp_path, monkeypatch):
+    """Found by review: --html /dev/stdout mixed the verdict summary into the page."""
+    import sys
+
+    from spacearm_pin.cli import _is_stdout
+
+    target, other = tmp_path / "page.html", tmp_path / "other.html"
+    other.write_text("")
+    with open(target, "w") as redirected:
+        monkeypatch.setattr(sys, "stdout", redirected)
+        assert _is_stdout(str(target)) and not _is_stdout(str(other)) and not _is_stdout(str(tmp_path / "none"))
