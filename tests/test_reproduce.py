@@ -321,10 +321,10 @@ def test_a_page_on_standard_output_sends_the_verdicts_to_stderr(tmp_path, monkey
     """Found by review: --html /dev/stdout mixed the verdict summary into the page."""
     import sys
 
-    from spacearm_pin.cli import _is_stdout
+    from spacearm_pin.cli.reproduce import is_stdout
 
     target, other = tmp_path / "page.html", tmp_path / "other.html"
     other.write_text("")
     with open(target, "w") as redirected:
         monkeypatch.setattr(sys, "stdout", redirected)
-        assert _is_stdout(str(target)) and not _is_stdout(str(other)) and not _is_stdout(str(tmp_path / "none"))
+        assert is_stdout(str(target)) and not is_stdout(str(other)) and not is_stdout(str(tmp_path / "none"))

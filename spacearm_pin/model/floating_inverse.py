@@ -19,6 +19,7 @@ the inertial axes.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -123,7 +124,7 @@ class ReducedInverseDynamics:
 
     def _solve_chunk(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, with_inertia: bool = False
-    ) -> tuple[np.ndarray, ...]:
+    ) -> tuple[Any, ...]:
         """``(tau, v_b, a_b)``; with ``with_inertia``, ``(tau, v_b, None, H*)`` (H* of shape (N, n, n)).
 
         With ``S = H_b^-1 H_bm`` (N, 6, n): ``v_b = -S qd``, ``a_b = -H_b^-1 f_b``,

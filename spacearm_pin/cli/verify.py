@@ -1,0 +1,119 @@
+"""``spacearm info`` and ``spacearm verify``: a URDF described, a hand model checked."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+
+from .common import (
+    UsageError,
+    check_outputs,
+    floating_robot,
+    parse_vector,
+    resolve_urdf,
+)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """``spacearm info``: joints, links, totals, inertia warnings, parser cross-check (exit 1 if it fails)."""
+    from ..finite import quiet_floating_point
+    from ..model.info import format_info, robot_info
+
+    with quiet_floating_point():
+        info = robot_info(resolve_urdf(args))
+    print(json.dumps(info, indent=2) if args.json else format_info(info))
+    return 0 if info["parsers_agree"] else 1
+
+
+class _Progress:
+    """Progress on stderr for long sweeps, only on a terminal."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled and sys.stderr.isatty()
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.enabled and total > 50_000:
+            end = "\n" if done >= total else ""
+            print(f"\rverify: {done}/{total} states", end=end, file=sys.stderr, flush=True)
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    """``spacearm verify``: a hand model against Pinocchio; exit 0 match, 1 mismatch."""
+    import os
+
+    from ..atomic import write_text_atomic
+    from ..model.robot import load_robot
+    from ..verify.builtin import BUILTIN_MODELS, builtin_model
+    from ..verify.harness import require_moving_joints, verify_dynamics
+    from ..verify.limits import check_gravity, check_samples
+    from ..verify.loader import model_from_spec
+    from ..verify.models import guard_process_exit
+    from ..verify.report import report_to_dict, report_to_markdown, report_to_text
+
+    gravity = tuple(parse_vector(args.gravity, length=3, name="--gravity")) if args.gravity else None
+    if gravity is not None:
+        check_gravity(gravity, "--gravity")
+    if args.checks is not None and args.no_structure and args.checks & {"structure", "energy"}:
+        asked = ",".join(sorted(args.checks & {"structure", "energy"}))
+        raise UsageError(f"--checks {asked} with --no-structure: contradictory, expected one of them")
+    urdf = resolve_urdf(args)
+    robot = load_robot(urdf, gravity=gravity, with_visuals=False)
+    require_moving_joints(robot)
+    check_samples(args.samples, robot.model.nv)
+    if args.model in ("paper", "closed-form") and gravity is not None and any(gravity):
+        raise UsageError(
+            f"--model {args.model} with --gravity {args.gravity}: {args.model} models the paper's arm in micro-gravity "
+            "(no gravity terms), its gravity part would fail by construction; expected no --gravity, or "
+            "--model lagrange-euler (or your own model) to check gravity terms"
+        )
+    model_file = args.model.rpartition(":")[0] if ":" in args.model else args.model
+    check_outputs({"--report": args.report}, inputs=[urdf, model_file])
+    # The user's model may change the working folder: the report's path is fixed before it runs.
+    report_path = os.path.abspath(args.report) if args.report else None
+    checks = args.checks if args.checks is not None else frozenset({"joints", "diagnosis", "structure", "energy"})
+    if args.no_structure:
+        checks = checks - {"structure", "energy"}
+    # structure: M, C, h and ABA at the states; energy: the energy balance along motions
+    # The user's code may print: its output goes to stderr, stdout carries only the report.
+    with contextlib.redirect_stdout(sys.stderr), guard_process_exit():
+        if args.model in BUILTIN_MODELS:
+            model = builtin_model(args.model, robot)
+        else:
+            model = model_from_spec(args.model, robot.model.nv, BUILTIN_MODELS)
+        reference = None
+        floating = floating_robot(args)
+        if floating is not None:
+            from ..verify.floating_reference import FloatingReference
+
+            reference = FloatingReference(floating, robot.model, jobs=args.jobs)
+        report = verify_dynamics(
+            model,
+            robot,  # loaded once, with --gravity
+            samples=args.samples,
+            seed=args.seed,
+            rtol=args.rtol,
+            atol=args.atol,
+            jobs=args.jobs,
+            structure="structure" in checks,
+            energy="energy" in checks,
+            diagnose="diagnosis" in checks,
+            progress=_Progress(not args.json),
+            reference=reference,
+        )
+    if reference is not None and args.model not in BUILTIN_MODELS and "structure" in checks:
+        from ..verify.floating_reference import JACOBIAN_NAMES, check_generalized_jacobian
+        from ..verify.loader import module_attribute
+
+        with contextlib.redirect_stdout(sys.stderr), guard_process_exit():
+            jacobian = module_attribute(args.model, JACOBIAN_NAMES)
+            if jacobian is not None:  # the user's J*(q), checked on the first states of the comparison
+                import dataclasses
+
+                check = check_generalized_jacobian(jacobian, reference, report.states.q[:200], args.model)
+                report = dataclasses.replace(report, structural=[*report.structural, check])
+    if report_path:
+        write_text_atomic(report_path, report_to_markdown(report))
+    print(json.dumps(report_to_dict(report), indent=2) if args.json else report_to_text(report))
+    return 0 if report.passed else 1
