@@ -26,6 +26,7 @@ from spacearm_pin.model.urdf_file import default_urdf_path
 from spacearm_pin.reproduce.figures import read_annotations
 
 from .hostile import assert_no_temporaries, assert_one_line_error, run_cli, snapshot, start_cli
+from .test_viewer import needs_chromium
 
 #: Seconds a reproduction may take here (about 20 s alone, 30 s side by side on 2 idle cores).
 RUN_TIMEOUT = 600
@@ -255,6 +256,28 @@ def test_page_holds_every_verdict_figure_and_scene_and_nothing_from_outside(page
     claims = json.loads(embedded[0].replace("<\\/", "</"))["claims"]
     assert [(c["id"], c["verdict"]) for c in claims] == [(c["id"], c["verdict"]) for c in report["claims"]]
     assert len(page.encode("utf-8")) < MAX_PAGE_BYTES
+
+
+#: Scenes the page embeds (its 3-D motions).
+SCENES = 7
+
+
+@needs_chromium
+def test_every_scene_of_the_page_plays_in_a_browser(runs, tmp_path):
+    """In headless Chromium, from file://: each iframe loads the page's one meshcat library and plays its motion."""
+    from .test_viewer_page import Browser
+
+    browser = Browser((runs["page"] / "page.html").as_uri(), tmp_path / "profile")
+    try:
+        browser.wait_for(f"document.querySelectorAll('iframe').length === {SCENES}")
+        frames = "[...document.querySelectorAll('iframe')].map(f => f.contentWindow)"
+        browser.wait_for(f"{frames}.every(w => w.viewer && w.viewer.animator && w.viewer.animator.duration > 0)")
+        scenes = browser.js(
+            f"{frames}.map(w => [w.viewer.animator.duration, w.document.querySelectorAll('canvas').length])"
+        )
+    finally:
+        browser.close()
+    assert len(scenes) == SCENES and all(duration > 1.0 and canvases >= 1 for duration, canvases in scenes), scenes
 
 
 def test_page_states_the_miss_of_report_json(page, report):
