@@ -110,3 +110,36 @@ def test_the_arm_cannot_track_a_pose(tmp_path, capsys):
     assert main(["torques", str(waypoints), "--base", "floating", "--track", "inertial"]) == 2
     err = capsys.readouterr().err
     assert "not also orient it" in err and err.count("\n") == 1
+
+
+def test_peaks_between_the_rows_are_probed_on_the_inertial_track(tmp_path, capsys):
+    """Found by fuzzing: at 5 Hz only the rows were checked and a motion 9x over its effort limit passed
+    --strict. The peaks must not depend on the output rate."""
+    waypoints = tmp_path / "fast.csv"
+    waypoints.write_text("t,x,y,z\n0,2.0,0.5,0.8\n0.2,2.2,-0.3,0.9\n0.4,2.2,0.3,0.5\n")
+    peaks = []
+    for rate in ("5", "400"):
+        argv = ["torques", str(waypoints), "--base", "floating", "--track", "inertial", "--rate", rate, "--strict"]
+        assert main([*argv, "--json"]) == 1  # the effort limits are exceeded at either rate
+        summary = json.loads(capsys.readouterr().out)
+        peaks.append([*summary["peak_torque_Nm"], *summary["peak_joint_speed_rad_s"], summary["peak_tip_speed_m_s"]])
+    np.testing.assert_allclose(peaks[0], peaks[1], rtol=0.02)
+    assert peaks[0][0] > 3000.0  # joint 1's effort limit, the URDF's
+
+
+def test_probed_speeds_need_no_base_attitude():
+    """The frame's inertial speed taken at the identity base pose equals the one at the integrated pose."""
+    from spacearm_pin.motion.floating_motion import FloatingProfile
+
+    robot = load_floating_robot(with_visuals=False)
+    rates = np.array([1.0, 1.7, 2.3])
+
+    def motion(tt):
+        return 0.5 * np.sin(np.outer(tt, rates)), 0.5 * np.cos(np.outer(tt, rates)) * rates
+
+    t = np.linspace(0.0, 2.0, 41)
+    q, qd = motion(t)
+    profile = FloatingProfile(robot, motion, None)
+    _, _, at_rows = profile.rows(t, q, qd)
+    assert profile.max_rotation > 1e-3  # the base has turned: the poses differ from identity
+    np.testing.assert_allclose(profile.frame_speeds(q, qd), at_rows, rtol=1e-12, atol=1e-15)

@@ -409,6 +409,25 @@ class FloatingProfile:
         """Reduced joint torques [N m or N], shape (N, n)."""
         return self.dynamics(q, qd, qdd)
 
+    def frame_speeds(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """The followed frame's speed [m/s] in the inertial frame at joint states (N, n), shape (N,).
+
+        A speed does not depend on the base's pose (a rigid motion of the whole system turns the
+        velocity, keeping its norm): it is taken at the identity pose, with no attitude to
+        integrate, so it can be probed between the rows.
+        """
+        robot, fid = self.robot, self.robot.frame_id(self.frame)
+        twist_local, _ = self.dynamics.base_motion(q, qd)
+        q_full = full_configuration(robot, q)
+        v_full = np.concatenate([twist_local, qd], axis=1)
+        velocities = np.empty((len(q), 3))
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for i in range(len(q)):
+            pin.forwardKinematics(robot.model, robot.data, q_full[i], v_full[i])
+            pin.updateFramePlacement(robot.model, robot.data, fid)
+            velocities[i] = pin.getFrameVelocity(robot.model, robot.data, fid, world).linear
+        return np.linalg.norm(velocities, axis=1)
+
     def rows(self, t: np.ndarray, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The base columns (N, 13), the frame's inertial position (N, 3) and speed [m/s] (N,) at rows ``t``."""
         table, speeds = self.reaction.advance_with_speed(t, q, qd)

@@ -289,9 +289,9 @@ class ProfilePlan:
             return profile_from_trajectory(self.robot, self.kin, traj, self.t_knots, self.q_knots, jobs=self.jobs)
         tau = self.floating.torques(traj.q, traj.qd, traj.qdd)
         power = np.sum(np.abs(tau * traj.qd), axis=1)
-        if not rows:  # probes between the rows: torques and joint speeds only (the base moves on at rows)
-            nothing = np.zeros(len(t))
-            return TorqueProfile(traj, tau, np.zeros((len(t), 3)), nothing, power, self.t_knots, self.q_knots)
+        if not rows:  # probes between the rows: no positions (the base's attitude moves on at rows), speeds
+            speed = self.floating.frame_speeds(traj.q, traj.qd)
+            return TorqueProfile(traj, tau, np.zeros((len(t), 3)), speed, power, self.t_knots, self.q_knots)
         base, p_frame, speed = self.floating.rows(t, traj.q, traj.qd)
         return TorqueProfile(traj, tau, p_frame, speed, power, self.t_knots, self.q_knots, base=base)
 
@@ -503,12 +503,12 @@ def plan_profile(
         tracker.info["interpolation"]["scheme"] = "straight lines in the inertial frame, generalized Jacobian"
     if floating is not None:
         plan.set_floating(floating)
-    if path == "joint":  # probes inside every segment: ranges and peaks between the rows too
-        fractions = (np.arange(PROBES_PER_SEGMENT) + 0.5) / PROBES_PER_SEGMENT
-        t_probe = (t_knots[:-1, None] + fractions[None, :] * steps[:, None]).ravel()
-        probes = plan.evaluate(t_probe, q_knots[0], rows=False)
-        check_finite(dict(zip(profile_columns(robot.model.nv), profile_table(probes).T, strict=True)), hint)
-        tracker.update(probes, rows=False)
+    # probes inside every segment (joint path, straight lines, the inertial track): ranges and peaks between the rows
+    fractions = (np.arange(PROBES_PER_SEGMENT) + 0.5) / PROBES_PER_SEGMENT
+    t_probe = (t_knots[:-1, None] + fractions[None, :] * steps[:, None]).ravel()
+    probes = plan.evaluate(t_probe, q_knots[0], rows=False)
+    check_finite(dict(zip(profile_columns(robot.model.nv), profile_table(probes).T, strict=True)), hint)
+    tracker.update(probes, rows=False)
     return plan
 
 
