@@ -135,6 +135,7 @@ def _visual_transforms(server):
         (b'{"q": [NaN, 0, 0, 0, 0, 0]}', 422, "is not finite"),
         ({"q": [10.0] * 6}, 422, "outside its range"),
         (b"[" * 100_000, 400, "MAX_POSE_BYTES"),
+        (b'{"q": [1' + b"0" * 400 + b"]}", 422, "an integer of 401 digits is outside its range"),  # found by fuzzing
     ],
 )
 def test_bad_payloads_get_a_clear_4xx(served, body, status, fragment):
@@ -143,6 +144,8 @@ def test_bad_payloads_get_a_clear_4xx(served, body, status, fragment):
         body = {"q": body["q"][:1] * nv}
     if isinstance(body, bytes) and body.startswith(b'{"q": [NaN'):
         body = json.dumps({"q": [0.0] * nv}).replace("0.0", "NaN", 1).encode()
+    if isinstance(body, bytes) and body.startswith(b'{"q": [1000'):
+        body = body[:-2] + b", 0" * (nv - 1) + b"]}"
     got, reply = _post(server.port, body, token=server.token)
     assert got == status and fragment in reply["error"], reply
 
@@ -169,6 +172,8 @@ def test_foreign_requests_are_refused(served, change, status):
     before = _visual_transforms(server)
     got, reply = _post(server.port, {"q": [0.2] * nv}, **options)
     assert got == status and "error" in reply
+    if "host" in change:  # the refusal names the Host it refused (fuzzing found a bare "Forbidden")
+        assert options["host"] in reply["error"] and "loopback" in reply["error"], reply
     assert _visual_transforms(server) == before  # nothing moved
     same_origin = {"Origin": f"http://localhost:{server.port}", "Sec-Fetch-Site": "same-origin"}
     assert _post(server.port, {"q": [0.0] * nv}, token=server.token, extra=same_origin)[0] == 200

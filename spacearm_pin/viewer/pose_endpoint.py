@@ -80,6 +80,10 @@ def pose_handler(bridge, hosts: set[str], token: str, poser: Callable, refuse_fo
             self.finish(poser(vis, q))
 
         def write_error(self, status_code, **kwargs):
-            self.finish({"error": one_line(self._reason)})
+            reason = self._reason
+            exc = kwargs.get("exc_info", (None, None, None))[1]
+            if isinstance(exc, tornado.web.HTTPError) and exc.reason is None and exc.log_message:
+                reason = exc.log_message % exc.args  # the Host check's: names the Host refused
+            self.finish({"error": one_line(reason)})
 
     return PoseHandler

@@ -112,7 +112,14 @@ class Poser:
         nv = self.robot.model.nv
         if len(values) != nv:
             raise PoseRequestError(422, f"{len(values)} joint value(s), expected {nv} (q1..q{nv})")
-        q = np.array([float(v) for v in values])
+        try:
+            q = np.array([float(v) for v in values])
+        except OverflowError:  # an integer of hundreds of digits
+            k = next(k for k, v in enumerate(values) if isinstance(v, int) and abs(v) > 1e308)
+            raise PoseRequestError(
+                422, f"q{k + 1} ({self.robot.joint_names[k]}) = an integer of {len(str(abs(values[k])))} digits "
+                f"is outside its range [{self.lower[k]:.6g}, {self.upper[k]:.6g}]",
+            ) from None
         for k, (value, lo, hi) in enumerate(zip(q, self.lower, self.upper, strict=True)):
             name = self.robot.joint_names[k]
             if not math.isfinite(value):
