@@ -339,6 +339,7 @@ def test_floating_base_profile_moves_the_satellite(tmp_path):
         ("0,0,0.6,0", "0,0,0", "has norm 0.6"),
         ("0,0,0,1.000002", "0,0,0", "has norm 1"),
         ("0,0,0,1", "1e300,0,0", "row 3: the base is 1e+300 m from the inertial origin"),
+        ("0,0,0,1e200", "0,0,0", "has norm 1e+200"),  # no overflow on the way
     ],
 )
 def test_a_floating_profile_with_a_bad_base_pose_is_refused(tmp_path, capsys, quaternion, position, fragment):
@@ -353,3 +354,21 @@ def test_a_floating_profile_with_a_bad_base_pose_is_refused(tmp_path, capsys, qu
     err = capsys.readouterr().err
     assert fragment in err and err.count("\n") == 1, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("rows", "fragment"),
+    [
+        ("0,1e308,0,0\n1,-1e308,0,0\n2,1e308,0,0", "row 2: q1 = 1e+308 (expected |q| <= MAX_JOINT_VALUE"),
+        ("-1e308,0,0,0\n1e308,0.1,0,0", "row 2: time -1e+308 s (expected |t| <= MAX_MOTION_TIME"),
+    ],
+)
+def test_huge_finite_motions_are_refused(tmp_path, capsys, rows, fragment):
+    """Found by fuzzing: alternating q1 = +-1e308 (or times +-1e308) overflowed the interpolation: a traceback."""
+    from spacearm_pin.cli import main
+
+    profile = tmp_path / "huge.csv"
+    profile.write_text(f"t,q1,q2,q3\n{rows}\n")
+    assert main(["view", str(profile), "--html", str(tmp_path / "page.html")]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and err.count("\n") == 1, err

@@ -25,6 +25,10 @@ ANIMATION_FPS = 30
 #: Most animation frames (2 minutes at 30 frames/s; each costs about 1 ms and 2 kB of page).
 #: A longer motion plays as a time-lapse: the frames are spread evenly over it.
 MAX_ANIMATION_FRAMES = 3600
+#: Largest |t| [s] of a motion to show (32 years: beyond, the animation's time steps are rounding).
+MAX_MOTION_TIME = 1e9
+#: Largest |q| [rad or m] of a motion to show (a continuous joint may have turned 1.6e8 times).
+MAX_JOINT_VALUE = 1e9
 #: How far from 1 a base quaternion's norm may be (the profiles write them normalised to rounding).
 QUATERNION_NORM_TOL = 1e-6
 #: Farthest base_link origin [m] from the inertial origin a motion may put (a satellite drifts by metres).
@@ -199,15 +203,29 @@ def read_motion_csv(path: str | Path) -> Motion:
     if len(lines) < 2:
         raise MotionFileError(path, "has fewer than two rows")
     table = np.frombuffer(values, dtype=float).reshape(len(lines), len(names))
+    far = np.flatnonzero(np.abs(table[:, 0]) > MAX_MOTION_TIME)
+    if far.size:
+        raise MotionFileError(
+            path, f"row {lines[far[0]]}: time {table[far[0], 0]:.6g} s (expected |t| <= MAX_MOTION_TIME = "
+            f"{MAX_MOTION_TIME:g} s)",
+        )  # fmt: skip
     bad = np.flatnonzero(np.diff(table[:, 0]) <= 0)
     if bad.size:
         raise MotionFileError(path, f"row {lines[bad[0] + 1]}: time does not increase")
     count = _joint_column_count(names)
+    wild = np.argwhere(np.abs(table[:, 1 : 1 + count]) > MAX_JOINT_VALUE)
+    if len(wild):
+        row, joint = wild[0]
+        raise MotionFileError(
+            path, f"row {lines[row]}: q{joint + 1} = {table[row, 1 + joint]:.6g} (expected |q| <= MAX_JOINT_VALUE = "
+            f"{MAX_JOINT_VALUE:g} rad or m)",
+        )  # fmt: skip
     base = None
     if BASE_POSE_COLUMNS[0] in names:
         first = names.index(BASE_POSE_COLUMNS[0])
         base = table[:, first : first + len(BASE_POSE_COLUMNS)].copy()
-        norms = np.linalg.norm(base[:, 3:7], axis=1)
+        largest = np.max(np.abs(base[:, 3:7]), axis=1, keepdims=True)  # scaled: no overflow for 1e200
+        norms = largest[:, 0] * np.linalg.norm(base[:, 3:7] / np.where(largest > 0, largest, 1.0), axis=1)
         off = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOL)
         if off.size:
             raise MotionFileError(

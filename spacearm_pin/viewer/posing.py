@@ -117,7 +117,8 @@ class Poser:
         except OverflowError:  # an integer of hundreds of digits
             k = next(k for k, v in enumerate(values) if isinstance(v, int) and abs(v) > 1e308)
             raise PoseRequestError(
-                422, f"q{k + 1} ({self.robot.joint_names[k]}) = an integer of {len(str(abs(values[k])))} digits "
+                422,
+                f"q{k + 1} ({self.robot.joint_names[k]}) = an integer of {len(str(abs(values[k])))} digits "
                 f"is outside its range [{self.lower[k]:.6g}, {self.upper[k]:.6g}]",
             ) from None
         for k, (value, lo, hi) in enumerate(zip(q, self.lower, self.upper, strict=True)):
