@@ -155,3 +155,44 @@ def test_a_users_generalized_jacobian_is_checked(tmp_path, capsys, wrong):
     argv = ["verify", "--model", str(module), "--base", "floating", "--samples", "20", "--json", "--no-structure"]
     assert main(argv) == 0
     assert json.loads(capsys.readouterr().out)["structural"] == []
+
+
+TEXTBOOK_MODULE = '''
+"""Reduced free-floating inverse dynamics the textbook way: solves with the CRBA's base block."""
+import numpy as np
+import pinocchio as pin
+
+MODEL = pin.buildModelFromUrdf({urdf!r}, pin.JointModelFreeFlyer())
+sat = MODEL.inertias[1]
+MODEL.inertias[1] = pin.Inertia({mass!r}, sat.lever, sat.inertia)
+DATA = MODEL.createData()
+
+
+def tau(q, qd, qdd):
+    q_full = np.concatenate([[0, 0, 0, 0, 0, 0, 1.0], q])
+    mass = pin.crba(MODEL, DATA, q_full).copy()
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    v_base = -np.linalg.solve(mass[:6, :6], mass[:6, 6:] @ qd)
+    bias = pin.nonLinearEffects(MODEL, DATA, q_full, np.concatenate([v_base, qd])).copy()
+    a_base = -np.linalg.solve(mass[:6, :6], mass[:6, 6:] @ qdd + bias[:6])
+    return (mass @ np.concatenate([a_base, qdd]) + bias)[6:]
+'''
+
+
+@pytest.mark.parametrize("mass", [2500.0, 1e12])
+def test_a_textbook_model_passes_on_the_heaviest_satellite(tmp_path, capsys, mass):
+    """Found by fuzzing: at 1e12 kg a correct model failed at rtol 1e-8. The base block of the CRBA loses the
+    satellite's I_C to rounding (m |c|^2 = 1e12 against 1666 kg m^2): the tolerance is raised to what any model
+    built from it can reach, and the report says so; at the default satellite nothing changes."""
+    import json
+
+    from spacearm_pin import default_urdf_path
+    from spacearm_pin.cli import main
+
+    module = tmp_path / "textbook.py"
+    module.write_text(TEXTBOOK_MODULE.format(urdf=str(default_urdf_path()), mass=mass))
+    argv = ["verify", "--model", f"{module}:tau", "--base", "floating", "--base-mass", str(mass), "--samples", "300"]
+    assert main([*argv, "--json", "--no-structure"]) == 0, capsys.readouterr().out[-2000:]
+    report = json.loads(capsys.readouterr().out)
+    raised = "rtol raised" in json.dumps(report)
+    assert raised is (mass > 1e6) and (report["rtol"] > 1e-7) is (mass > 1e6), report["rtol"]

@@ -24,11 +24,34 @@ from .floating import BASE_NV, FloatingRobot
 from .floating_state import IDENTITY_POSE, full_configuration, twist_local_to_world, twist_world_to_local
 
 
+def composite_inverse(composite: pin.Inertia) -> np.ndarray:
+    """Inverse (6, 6) of a rigid body's spatial inertia from its mass, CoM and inertia about the CoM.
+
+    ``[[1/m - C K C, C K], [-K C, K]]`` with ``C = [c]x`` and ``K = I_C^-1``. Built from the
+    parts Pinocchio composes (``data.Ycrb[1]`` after a CRBA: the whole system seen from
+    base_link), never from the 6x6 matrix about base_link's origin, whose rotational block
+    ``I_C + m [c]x^T [c]x`` loses ``I_C`` to rounding when a heavy satellite's CoM lies off the
+    origin (1e12 kg one metre away: ``m |c|^2`` is 1e12 against ``I_C`` of 1e3 kg m^2).
+
+    Args:
+        composite: the body's ``pin.Inertia``, in the frame the inverse is wanted in.
+    """
+    skew = pin.skew(np.asarray(composite.lever))
+    k = np.linalg.inv(np.asarray(composite.inertia))
+    skew_k = skew @ k
+    out = np.empty((BASE_NV, BASE_NV))
+    out[:3, :3] = np.eye(3) / composite.mass - skew_k @ skew
+    out[:3, 3:] = skew_k
+    out[3:, :3] = skew_k.T
+    out[3:, 3:] = k
+    return out
+
+
 def _blocks(robot: FloatingRobot, q_full: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(H_b (6, 6), H_bm (6, n), H_mm (n, n)) of Pinocchio's CRBA at one configuration."""
+    """(H_b^-1 (6, 6), H_bm (6, n), H_mm (n, n)) of Pinocchio's CRBA at one configuration."""
     mass = pin.crba(robot.model, robot.data, q_full)
     mass = np.triu(mass) + np.triu(mass, 1).T
-    return mass[:BASE_NV, :BASE_NV], mass[:BASE_NV, BASE_NV:], mass[BASE_NV:, BASE_NV:]
+    return composite_inverse(robot.data.Ycrb[1]), mass[:BASE_NV, BASE_NV:], mass[BASE_NV:, BASE_NV:]
 
 
 def generalized_inertia(robot: FloatingRobot, q: np.ndarray) -> np.ndarray:
@@ -49,8 +72,8 @@ def generalized_inertia(robot: FloatingRobot, q: np.ndarray) -> np.ndarray:
     q_full = full_configuration(robot, np.atleast_2d(q))
     out = np.empty((q_full.shape[0], robot.n, robot.n))
     for i, qf in enumerate(q_full):
-        h_b, h_bm, h_mm = _blocks(robot, qf)
-        out[i] = h_mm - h_bm.T @ np.linalg.solve(h_b, h_bm)
+        h_b_inv, h_bm, h_mm = _blocks(robot, qf)
+        out[i] = h_mm - h_bm.T @ h_b_inv @ h_bm
         out[i] = 0.5 * (out[i] + out[i].T)
     return out[0] if q.ndim == 1 else out
 
@@ -81,12 +104,12 @@ def base_velocity(
         in the inertial frame, shape (6,).
     """
     pose = IDENTITY_POSE if base_pose is None else np.asarray(base_pose, dtype=float)
-    h_b, h_bm, _ = _blocks(robot, full_configuration(robot, q, pose))
+    h_b_inv, h_bm, _ = _blocks(robot, full_configuration(robot, q, pose))
     rhs = -h_bm @ np.asarray(qd, dtype=float)
     if momentum is not None:
         placement = pin.XYZQUATToSE3(pose)
         rhs += placement.actInv(pin.Force(np.asarray(momentum, dtype=float))).vector
-    return twist_local_to_world(pose, np.linalg.solve(h_b, rhs))
+    return twist_local_to_world(pose, h_b_inv @ rhs)
 
 
 def generalized_jacobian(
@@ -108,11 +131,11 @@ def generalized_jacobian(
     """
     pose = IDENTITY_POSE if base_pose is None else np.asarray(base_pose, dtype=float)
     q_full = full_configuration(robot, q, pose)
-    h_b, h_bm, _ = _blocks(robot, q_full)
+    h_b_inv, h_bm, _ = _blocks(robot, q_full)
     jac = pin.computeFrameJacobian(
         robot.model, robot.data, q_full, robot.frame_id(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     )
-    return jac[:, BASE_NV:] - jac[:, :BASE_NV] @ np.linalg.solve(h_b, h_bm)
+    return jac[:, BASE_NV:] - jac[:, :BASE_NV] @ h_b_inv @ h_bm
 
 
 def system_com(robot: FloatingRobot, q_full: np.ndarray) -> np.ndarray:

@@ -27,6 +27,11 @@ import pinocchio as pin
 from .floating import BASE_NV, FloatingRobot
 from .floating_state import full_configuration
 
+#: Above this ``m |c|^2 / lambda_min(I_C)`` of the whole system (its mass, its CoM's distance from
+#: base_link's origin, its smallest principal moment), ``H_b^-1`` is built from Pinocchio's composite
+#: inertia (mass, CoM, ``I_C``) state by state: recovering ``I_C`` from ``H_b`` loses about
+#: ``eps`` times this ratio (2e-12 relative at the limit).
+CANCELLATION_RATIO = 1e4
 #: States per chunk of :meth:`ReducedInverseDynamics.solve` (bounds the memory of the CRBA blocks).
 CHUNK = 2048
 #: Row and column indices that read a symmetric 3x3 matrix from its upper triangle.
@@ -101,6 +106,13 @@ class ReducedInverseDynamics:
         self.jobs = max(1, int(jobs))
         self.pool = pin.ModelPool(robot.model, self.jobs)
         self._data = robot.model.createData()
+        # a heavy satellite far from base_link's origin: H_b's rotational block would lose I_C to rounding
+        pin.crba(robot.model, self._data, full_configuration(robot, np.zeros(robot.n)))
+        system = self._data.Ycrb[1]
+        ratio = system.mass * float(np.dot(system.lever, system.lever)) / float(np.linalg.eigvalsh(system.inertia)[0])
+        #: ``m |c|^2 / lambda_min(I_C)`` of the whole system at q = 0 (see :data:`CANCELLATION_RATIO`).
+        self.cancellation_ratio = ratio
+        self.exact = not ratio < CANCELLATION_RATIO
 
     def solve(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> ReducedDynamics:
         """Torques, base twists and base accelerations for N states.
@@ -149,6 +161,14 @@ class ReducedInverseDynamics:
         q_full = full_configuration(self.robot, q)
         model, data, crba = self.robot.model, self._data, pin.crba
         mass = np.empty((len(q_full), model.nv, model.nv))
+        if self.exact:  # from the composite Pinocchio keeps (mass, CoM, I_C): slower, no cancellation
+            from .floating_dynamics import composite_inverse
+
+            h_b_inv = np.empty((len(q_full), BASE_NV, BASE_NV))
+            for i, qf in enumerate(q_full):
+                mass[i] = crba(model, data, qf)
+                h_b_inv[i] = composite_inverse(data.Ycrb[1])
+            return q_full, mass, h_b_inv, h_b_inv @ mass[:, :BASE_NV, BASE_NV:]
         for i, qf in enumerate(q_full):
             mass[i] = crba(model, data, qf)
         h_b_inv = _inverse_spatial_inertia(mass[:, :BASE_NV, :BASE_NV])

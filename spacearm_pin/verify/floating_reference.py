@@ -20,6 +20,11 @@ import pinocchio as pin
 from ..model.floating import FloatingRobot
 from ..model.floating_inverse import ReducedInverseDynamics
 
+#: Factor on ``eps * m |c|^2 / lambda_min(I_C)``: the rounding a hand model inherits from the base
+#: block of the CRBA (``I_C + m [c]x^T [c]x``), whose ``I_C`` is lost to that relative precision.
+#: A 1e12 kg satellite with its CoM 1 m from base_link: 5e8, so rtol at least 4.9e-7 (a
+#: textbook model solving with that block differs from the reference by 2e-8).
+CONDITIONING_SAFETY = 4.0
 #: Step [rad or m] of the central differences of ``H*``.
 INERTIA_DIFF_STEP = 1e-4
 
@@ -42,6 +47,14 @@ class FloatingReference:
         self.robot = robot
         self.model = fixed_model
         self.dynamics = ReducedInverseDynamics(robot, jobs)
+        #: The relative precision a model computed from Pinocchio's H_b matrix can reach (see
+        #: :data:`CONDITIONING_SAFETY`): the verifier's rtol is not set below it.
+        self.min_rtol = CONDITIONING_SAFETY * float(np.finfo(float).eps) * self.dynamics.cancellation_ratio
+        self.precision_note = (
+            f"the satellite's mass far from base_link's origin (m |c|^2 / I_C_min = "
+            f"{self.dynamics.cancellation_ratio:.3g}) limits any model built from the 6x6 base inertia about that "
+            f"origin to a relative precision of about {self.min_rtol:.2g}"
+        )
         sat = robot.satellite
         self.note = (
             f"the satellite ({sat.mass:g} kg, CoM {np.round(sat.com, 4).tolist()} m in base_link, "

@@ -166,6 +166,11 @@ def _verify(
     check_gravity(pmodel.gravity.linear, "the robot's gravity")
     check_samples(int(samples), nv)
     reference = PinocchioReference(pmodel, jobs=jobs) if given_reference is None else given_reference
+    precision_note = ""
+    floor = float(getattr(reference, "min_rtol", 0.0))
+    if floor > rtol:  # the reference (and any model) cannot be that precise here: never cry wolf
+        precision_note = f"; rtol raised from {rtol:.3g} to {floor:.3g}: {getattr(reference, 'precision_note', '')}"
+        rtol = floor
     if model.nv != nv:
         raise SpacearmError(f"model {model.name} has {model.nv} DOF, the robot {nv}")
     states = sample_states(pmodel, samples, seed)
@@ -257,7 +262,8 @@ def _verify(
         gravity=[float(x) for x in pmodel.gravity.linear],
         seconds=time.perf_counter() - start,
         base=BASE_TREATMENT if given_reference is None else getattr(given_reference, "base", BASE_TREATMENT),
-        base_note=_base_note(pmodel) if given_reference is None else getattr(given_reference, "note", ""),
+        base_note=(_base_note(pmodel) if given_reference is None else getattr(given_reference, "note", ""))
+        + precision_note,
     )
 
 
