@@ -183,6 +183,17 @@ def test_bad_satellite_parameters_are_one_line_errors(kwargs, name):
     assert "\n" not in str(info.value) and name in str(info.value) and "expected" in str(info.value)
 
 
+def test_the_bounds_the_messages_name_are_accepted():
+    """Found by fuzzing: --base-mass 1e-6 was refused by a message saying "from 1e-06"."""
+    from spacearm_pin.model.floating import MAX_SATELLITE_MASS, MAX_SATELLITE_MOMENT
+
+    for kwargs in ({"base_mass": 1e-6}, {"base_mass": MAX_SATELLITE_MASS}, {"base_inertia": (1e-3, 1e-3, 1e-3)},
+                   {"base_inertia": (MAX_SATELLITE_MOMENT,) * 3}):  # fmt: skip
+        load_floating_robot(with_visuals=False, **kwargs)
+    with pytest.raises(SatelliteParamsError):
+        load_floating_robot(with_visuals=False, base_mass=0.99e-6)
+
+
 def test_unknown_frame_and_impossible_satellite_inertia(arm):
     with pytest.raises(SpacearmError, match="no frame 'nope'"):
         generalized_jacobian(arm, np.zeros(3), frame="nope")

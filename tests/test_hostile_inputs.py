@@ -122,6 +122,8 @@ def test_an_absurd_speed_is_held_by_the_joints_speed_limits(tmp_path):
         (["--dt", "1e-9"], ["would have 5e+09 rows", "MAX_ROWS"]),
         (["--duration", "1e308", "--dt", "1e-308"], ["infinitely many rows"]),
         (["--rtol", "1e-300"], ["MIN_RTOL"]),
+        (["--rtol", "1"], ["below 1 (a relative error of 100 %)"]),  # found by fuzzing: accepted silently
+        (["--rtol", "1e300", "--base", "floating"], ["below 1"]),
         (["--v0", "1e300,0,0"], ["the motion overflows at t = 0 s"]),
         (["--torque", "nan,0,0"], ["--torque 'nan,0,0': expected finite numbers"]),
         (["--torque", "1_0,0,0"], ["--torque '1_0,0,0': expected comma-separated decimal numbers"]),

@@ -218,7 +218,7 @@ def _vector(name: str, value: object, size: int, expected: str, positive: bool, 
         arr = np.asarray(value, dtype=float).reshape(size)
     except (TypeError, ValueError):
         raise SatelliteParamsError(name, value, expected) from None
-    low = bound * SATELLITE_RANGE if positive else -bound
+    low = bound * SATELLITE_RANGE * (1.0 - 1e-12) if positive else -bound  # the bound the message names is accepted
     if not np.all(np.isfinite(arr)) or not np.all((arr >= low) & (arr <= bound)) or (positive and np.any(arr <= 0)):
         raise SatelliteParamsError(name, value, expected)
     return arr

@@ -279,8 +279,11 @@ def simulate(
 
     if not duration > 0 or not dt > 0:
         raise SpacearmError(f"duration {duration} s and dt {dt} s must be > 0")
-    if not rtol >= MIN_RTOL:
-        raise SpacearmError(f"rtol {rtol:g}: expected at least MIN_RTOL = {MIN_RTOL:.3g} (solve_ivp's smallest)")
+    if not MIN_RTOL <= rtol < 1.0:
+        raise SpacearmError(
+            f"rtol {rtol:g}: expected at least MIN_RTOL = {MIN_RTOL:.3g} (solve_ivp's smallest) and below 1 "
+            "(a relative error of 100 %)"
+        )
     steps = check_size(
         "the simulation", np.floor(duration / dt + 1e-9) + 1, "rows", MAX_ROWS, "MAX_ROWS",
         f"{duration:g} s every {dt:g} s: raise --dt or shorten --duration",
