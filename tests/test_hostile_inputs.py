@@ -132,8 +132,8 @@ def test_an_absurd_speed_is_held_by_the_joints_speed_limits(tmp_path):
         (["--duration", "inf"], ["must be a finite number > 0"]),
         (["--dt", "-1"], ["must be a finite number > 0"]),
     ],
-    ids=["duration-1e9", "dt-1e-9", "duration-1e308", "rtol-1e-300", "rtol-1", "rtol-1e300-floating", "v0-1e300", "torque-nan", "torque-1_0", "q0-1e999",
-         "q0-empty", "duration-inf", "dt-negative"],
+    ids=["duration-1e9", "dt-1e-9", "duration-1e308", "rtol-1e-300", "rtol-1", "rtol-1e300-floating", "v0-1e300",
+         "torque-nan", "torque-1_0", "q0-1e999", "q0-empty", "duration-inf", "dt-negative"],
 )  # fmt: skip
 def test_simulate_refuses_cleanly(tmp_path, options, fragments):
     argv = ["simulate", "--torque", "1,1,1", "--out", "s.csv", "--plot", "s.png", *options]
