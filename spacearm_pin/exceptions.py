@@ -135,7 +135,7 @@ _ELSEWHERE = {
     "UnreachableError": "motion.kinematics",
     "LineUnreachableError": "motion.line_path",
     "WaypointError": "motion.waypoints",
-    "MotionFileError": "viewer.scene",
+    "MotionFileError": "viewer.motion_file",
     "PortError": "viewer.server",
     "PoseRequestError": "viewer.posing",
 }

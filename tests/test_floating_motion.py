@@ -206,3 +206,17 @@ def test_a_payload_on_the_floating_arm(tmp_path, capsys):
     assert max(np.max(np.abs(tables["free"][c] - tables["free_empty"][c])) for c in tau) > 0.1  # it weighs
     assert main(["torques", str(waypoints), "--payload", "5", "--frame", "base_link", "--base", "floating"]) == 2
     assert "fixed to the base" in capsys.readouterr().err
+
+
+def test_a_second_pass_over_a_floating_plan_starts_the_satellite_again(arm_robot):
+    """Found by review: the waypoint records and the base's attitude carried over from one pass to the next."""
+    from spacearm_pin.motion.waypoints import Waypoints
+
+    w = Waypoints(Path("w"), "xyz", np.loadtxt(XYZ.splitlines()[1:], delimiter=",")[:, 1:],
+                  np.array([0.0, 6.0, 12.0]), [2, 3, 4])  # fmt: skip
+    plan = plan_profile(w, arm_robot, rate=10, floating=load_floating_robot(with_visuals=False))
+    first = np.concatenate(list(plan.blocks()))
+    summary = plan.floating_summary()
+    second = np.concatenate(list(plan.blocks()))
+    np.testing.assert_array_equal(first, second)
+    assert plan.floating_summary() == summary and summary["waypoint_miss_inertial_m"] is not None

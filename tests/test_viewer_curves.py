@@ -154,3 +154,12 @@ def test_waypoint_times_from_the_waypoint_file(tmp_path, profiles, arm):
     timed.write_text("t,x,y,z\n0,2.5,0.0,0.3\n1,2.0,0.8,0.6\n")
     motion = mark_motion(read_motion_csv(profiles["simulate"]), arm, waypoints=timed)
     np.testing.assert_array_equal(motion.waypoint_times, [0.0, 1.0])
+
+
+def test_late_motions_keep_their_times_apart(arm):
+    """Found by review: times rounded to 6 digits of their size put t = 1e6 + 0..10 s on two instants."""
+    t = 1e6 + np.linspace(0.0, 10.0, 101)
+    motion = Motion(t, np.zeros((101, 3)), np.zeros((0, 3)), np.zeros((0, 3)), None)
+    times = np.array(motion_curves(motion, arm)["panels"][0]["t"])
+    np.testing.assert_allclose(times - 1e6, t - 1e6, atol=1e-4 * 10.0)
+    assert len(np.unique(times)) == 101

@@ -96,7 +96,7 @@ class FloatingMotion:
             frame, (N, 6).
         p_frame: the followed frame's origin [m] in the inertial frame, (N, 3).
         momentum_drift: largest |[P, L]| [kg m/s, kg m^2/s] over the rows, relative to the
-            largest momentum the arm's own motion carries, at least :data:`MOMENTUM_FLOOR`.
+            largest momentum the arm's own motion carries (that scale floored at :data:`MOMENTUM_FLOOR`).
         com_drift: largest displacement [m] of the system's centre of mass from its start.
         frame: the followed frame's name.
         events: joint-range events, in time order.
@@ -300,10 +300,7 @@ class BaseReaction:
     def _omega_local(self, t: float) -> np.ndarray:
         """The base's angular velocity [rad/s] in base_link axes at time ``t`` [s] of the joint motion."""
         q, qd = self.joint_motion(np.array([t]))
-        robot = self.robot
-        mass = pin.crba(robot.model, robot.data, full_configuration(robot, q[0]))
-        h_b = np.triu(mass[:BASE_NV, :BASE_NV]) + np.triu(mass[:BASE_NV, :BASE_NV], 1).T
-        return np.linalg.solve(h_b, -mass[:BASE_NV, BASE_NV:] @ qd[0])[3:]
+        return zero_momentum_velocity(self.robot, q[0], qd[0])[3:BASE_NV]
 
     def _attitudes(self, t: np.ndarray) -> np.ndarray:
         """Unit attitude quaternions (N, 4) at the rows ``t`` [s], integrated on from the last block."""

@@ -27,9 +27,9 @@ from .floating_motion import attitude_rate, check_evaluations
 from .line_path import LinePath
 from .trajectory import JointTrajectory
 
-#: Feedback gain [1/s] on the tool's inertial position error.
+#: Feedback gain [1/s] on the tool's inertial position error (and orientation error, when tracked).
 TRACK_GAIN = 20.0
-#: Damping of the pseudo-inverse of J* (damped least squares) [m].
+#: Damping of the pseudo-inverse of J* (damped least squares) [m, or rad on the angular rows].
 TRACK_DAMPING = 1e-6
 #: Tolerances of the integration.
 TRACK_RTOL, TRACK_ATOL = 1e-10, 1e-12

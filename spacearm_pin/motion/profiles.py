@@ -14,7 +14,8 @@ waypoint (the arm's analytic IK, any other robot's numerical one). Two paths:
   IK at every sample (:mod:`~spacearm_pin.motion.line_path`).
 
 A profile has a row at every waypoint's time and :data:`PROBES_PER_SEGMENT` more probes per
-segment (joint path) where the ranges and peaks are also checked. Torques are Pinocchio's RNEA
+segment (every path; a straight line's where they are finer than the rows) where the ranges and
+peaks are also checked. Torques are Pinocchio's RNEA
 with the robot's gravity and payload. A profile streams (:meth:`ProfilePlan.blocks`): an hour at
 1 kHz is written in bounded memory, the summary taken as it goes.
 """
@@ -51,7 +52,7 @@ RANGE_TOL = 1e-9
 #: overflow the accelerations).
 MIN_SEGMENT_DURATION = 1e-6
 #: Times inside each segment, besides the output rows, at which the joint ranges are checked
-#: and the peaks taken (joint path).
+#: and the peaks taken (every path; a straight line's only where they are finer than the rows).
 PROBES_PER_SEGMENT = 32
 #: Rows computed and written at once.
 BLOCK_ROWS = 16_384
@@ -272,7 +273,7 @@ class ProfilePlan:
         """The profile at times ``t`` [s] (a block of rows), with ``seed`` the line path's last q.
 
         ``rows=False`` marks probes between the rows (with the satellite free, they carry
-        torques and joint speeds only).
+        torques, joint speeds and the frame's speed; no positions).
         """
         traj = self._trajectory(t, seed)
         over = _range_excess(traj.q, self.kin)
@@ -308,6 +309,8 @@ class ProfilePlan:
             self._probes = copy.deepcopy(self.tracker)
         else:
             self.tracker = copy.deepcopy(self._probes)
+            if self.floating is not None:  # the satellite starts again at rest, its waypoint records empty
+                self.set_floating(self.floating.robot, self.floating.frame)
         seed = self.q_knots[0]
         for start in range(0, len(self.t), rows):
             part = self.evaluate(self.t[start : start + rows], seed)
@@ -503,7 +506,11 @@ def plan_profile(
         tracker.info["interpolation"]["scheme"] = "straight lines in the inertial frame, generalized Jacobian"
     if floating is not None:
         plan.set_floating(floating)
-    # probes inside every segment (joint path, straight lines, the inertial track): ranges and peaks between the rows
+    # Probes inside every segment: ranges and peaks between the rows (a rate below the motion's cannot hide a
+    # peak). A straight line's probes are solved by IK one after the other, checked for branch jumps: they are
+    # taken only where they are closer together than the rows (else the rows are the finer check).
+    if path == "line" and plan.tracking is None and np.max(steps) / PROBES_PER_SEGMENT > 1.0 / rate:
+        return plan
     fractions = (np.arange(PROBES_PER_SEGMENT) + 0.5) / PROBES_PER_SEGMENT
     t_probe = (t_knots[:-1, None] + fractions[None, :] * steps[:, None]).ravel()
     probes = plan.evaluate(t_probe, q_knots[0], rows=False)

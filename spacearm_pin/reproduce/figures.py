@@ -140,7 +140,8 @@ def plot_inverse_miss(
             ax.plot(p[:, a], p[:, b], color=f"C{k}", label=label)
             ax.plot(p[-1, a], p[-1, b], "o", color=f"C{k}", ms=4)
         ax.plot(*tool[next(iter(tool))][0, [a, b]], "ks", ms=4, label="start")
-        ax.add_patch(plt.Circle((target[a], target[b]), tolerance, color="C2", alpha=0.35, label="+-50 mm"))
+        label = f"±{tolerance * 1e3:g} mm"
+        ax.add_patch(plt.Circle((target[a], target[b]), tolerance, color="C2", alpha=0.35, label=label))
         ax.plot(target[a], target[b], "k*", ms=9, label="target")
         ax.set_aspect("equal", adjustable="datalim")
         ax.set(xlabel=xl, ylabel=yl, title=name)

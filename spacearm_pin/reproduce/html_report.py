@@ -16,6 +16,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..viewer.motion_file import ANIMATION_FPS
 from .scenes import LIBRARY_ID, Scene
 
 #: CSS class of each verdict in the page.
@@ -41,9 +42,12 @@ def _verdict(verdict: str) -> str:
     return f'<span class="verdict {VERDICT_CLASS.get(verdict, "")}">{_e(verdict)}</span>'
 
 
-def _script_text(text: str) -> str:
-    """Text safe inside a ``<script>`` element of a non-JavaScript type (no ``</`` can end it early)."""
-    return text.replace("</", "<\\/").replace("<!--", "<\\!--")
+def _json_text(text: str) -> str:
+    """JSON safe inside a ``<script>`` element: every ``<`` escaped as a JSON unicode escape.
+
+    No ``</script>`` or ``<!--`` in a string can end or change the element.
+    """
+    return text.replace("<", "\\u003c")
 
 
 def render_page(report: dict[str, Any], folder: Path, scenes: list[Scene], library: str | None, note: str) -> str:
@@ -106,7 +110,8 @@ def render_page(report: dict[str, Any], folder: Path, scenes: list[Scene], libra
             parts.append(
                 f'<figure class="scene"><iframe title="{_e(scene.title)}" width="{SCENE_WIDTH}" '
                 f'height="{SCENE_HEIGHT}" srcdoc="{_e(scene.page)}"></iframe>'
-                f"<figcaption>3-D: {_e(scene.title)} ({scene.frames} frames at 30 frames/s; drag to turn, "
+                f"<figcaption>3-D: {_e(scene.title)} ({scene.frames} animation frames at {ANIMATION_FPS} frames/s; "
+                "drag to turn, "
                 "scroll to zoom, the animation's controls under <i>Open Controls</i>)</figcaption></figure>"
             )
         parts.append(
@@ -115,7 +120,7 @@ def render_page(report: dict[str, Any], folder: Path, scenes: list[Scene], libra
         )
     parts += [
         f"<section><p>{_e(note)}</p></section>",
-        f'<script type="application/json" id="report-json">{_script_text(json.dumps(report, indent=1))}</script>',
+        f'<script type="application/json" id="report-json">{_json_text(json.dumps(report, indent=1))}</script>',
     ]
     parts.append("</body></html>\n")
     return "\n".join(parts)

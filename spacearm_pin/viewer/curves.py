@@ -61,6 +61,19 @@ def _rounded(values: np.ndarray) -> list:
     return [float(f"{x:.{CURVE_DIGITS}g}") for x in np.asarray(values, dtype=float).ravel()]
 
 
+def _rounded_times(t: np.ndarray) -> list:
+    """Times [s] rounded to :data:`CURVE_DIGITS` significant digits of the motion's duration, not of their size.
+
+    A motion from t = 1e6 s to 1e6 + 10 s keeps its 10 s apart (rounded to 6 digits of 1e6 it
+    would collapse onto two instants).
+    """
+    t = np.asarray(t, dtype=float).ravel()
+    span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    largest = float(np.max(np.abs(t))) if len(t) else 0.0
+    extra = int(np.ceil(np.log10(largest / span))) if span > 0 and largest > span else 0
+    return [float(f"{x:.{min(17, CURVE_DIGITS + extra)}g}") for x in t]
+
+
 def _panel(
     motion: Motion, title: str, unit: str, series: list[tuple[str, np.ndarray]], limits: list[tuple[int, float]]
 ) -> dict[str, Any]:
@@ -81,7 +94,7 @@ def _panel(
     return {
         "title": title,
         "unit": unit,
-        "t": _rounded(motion.t[rows]),
+        "t": _rounded_times(motion.t[rows]),
         "series": [{"label": label, "values": _rounded(v[rows])} for label, v in series],
         "limits": [{"series": i, "value": float(v)} for i, v in shown],
         "note": note,

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..exceptions import SpacearmError
 from ..model.robot import Robot
 from .motion_file import Motion
 
@@ -30,7 +31,7 @@ POSE_RANGE_TOL = 1e-9
 MAX_POSE_BYTES = 64 * 1024
 
 
-class PoseRequestError(ValueError):
+class PoseRequestError(SpacearmError, ValueError):
     """A pose request the server refuses.
 
     Attributes:
@@ -70,7 +71,8 @@ class Poser:
         self.lower = np.where(np.isfinite(lower), lower, -CONTINUOUS_RANGE)
         self.upper = np.where(np.isfinite(upper), upper, CONTINUOUS_RANGE)
         self.units = joint_units(robot.model)
-        self.q0 = np.clip(motion.q[0], self.lower, self.upper)
+        start = np.where(np.isfinite(lower), motion.q[0], np.angle(np.exp(1j * motion.q[0])))  # continuous: (-pi, pi]
+        self.q0 = np.clip(start, self.lower, self.upper)
         self.base_pose: np.ndarray | None = None
         if self.floating is not None and motion.base_pose is not None:
             self.base_pose = motion.base_pose[0]
