@@ -212,7 +212,7 @@ def plot_planner_limits(
         profiles: label -> ``t`` [s] (N,) and ``tip_speed`` [m/s] (N,) of the motion.
         rows: label -> the reported row (``peak_tip_speed_m_s``, ``tip_speed_ok``,
             ``peak_torque_per_joint_Nm``, ``duration_s``).
-        effort: the URDF's effort limits [N m], shape (3,).
+        effort: the URDF's effort limits [N m], shape (3,) (``inf``: none).
         tip_limit: table 1's tip speed limit [m/s].
         path: PNG file.
     """
@@ -243,7 +243,8 @@ def plot_planner_limits(
         peaks = [rows[label]["peak_torque_per_joint_Nm"][j] for label in labels]
         x = np.arange(len(labels)) + (j - (len(effort) - 1) / 2) * width
         bx.bar(x, peaks, width, color=f"C{j}", label=f"joint {j + 1}")
-        bx.axhline(effort[j], color=f"C{j}", ls="--", lw=1, label=f"joint {j + 1} effort limit {effort[j]:g} N m")
+        if np.isfinite(effort[j]):  # inf: no limit in the URDF
+            bx.axhline(effort[j], color=f"C{j}", ls="--", lw=1, label=f"joint {j + 1} effort limit {effort[j]:g} N m")
         for xk, peak in zip(x, peaks, strict=True):
             if peak > effort[j]:  # over the URDF limit: outlined in red and annotated
                 bx.bar(xk, peak, width, fill=False, edgecolor="red", lw=2)

@@ -22,6 +22,7 @@ from ..model.floating_state import full_configuration
 from ..model.limits import CAPTURE_TOLERANCE
 from ..motion.floating_motion import BaseReaction, rotation_angle
 from ..motion.trajectory import point_to_point, through_waypoints, waypoint_derivatives
+from ..viewer.motion_file import ANIMATION_FPS
 
 #: Satellite masses [kg] of the sweep (log-spaced, 10 kg to 100 t, 2.15 times apart).
 SWEEP_MASSES = np.geomspace(10.0, 1e5, 13)
@@ -50,9 +51,7 @@ def inertial_miss(floating, motion: JointMotion, duration: float, goal: np.ndarr
         ``miss_m`` (tool to goal at the end, inertial frame), ``max_rotation_rad`` (the
         satellite's largest rotation), ``max_displacement_m`` (of the base_link origin).
     """
-    t = np.linspace(0.0, duration, max(2, int(np.ceil(duration * REACTION_RATE)) + 1))
-    q, qd = motion(t)
-    rows = BaseReaction(floating, motion).advance(t, q, qd)
+    _, _, rows = _reaction(floating, motion, duration, REACTION_RATE)
     return {
         "miss_m": float(np.linalg.norm(rows[-1, 13:16] - goal)),
         "max_rotation_rad": float(np.max(rotation_angle(rows[:, 3:7]))),
@@ -60,16 +59,21 @@ def inertial_miss(floating, motion: JointMotion, duration: float, goal: np.ndarr
     }
 
 
-def floating_rows(floating, motion: JointMotion, duration: float, rate: float = 30.0):
+def floating_rows(floating, motion: JointMotion, duration: float, rate: float = ANIMATION_FPS):
     """A joint motion with the satellite free: times [s] (N,), joint angles [rad] (N, 3), base poses (N, 7).
 
     The base pose is base_link's origin [m] and quaternion (qx, qy, qz, qw) in the inertial frame, as
     :func:`inertial_miss` integrates it, at ``rate`` rows per second.
     """
+    t, q, rows = _reaction(floating, motion, duration, rate)
+    return t, q, rows[:, :7]
+
+
+def _reaction(floating, motion: JointMotion, duration: float, rate: float):
+    """Times (N,), joint angles (N, 3) and :class:`BaseReaction` rows (N, 16) at ``rate`` rows per second."""
     t = np.linspace(0.0, duration, max(2, int(np.ceil(duration * rate)) + 1))
     q, qd = motion(t)
-    rows = BaseReaction(floating, motion).advance(t, q, qd)
-    return t, q, rows[:, :7]
+    return t, q, BaseReaction(floating, motion).advance(t, q, qd)
 
 
 def _knot_motion(t_knots: np.ndarray, q_knots: np.ndarray) -> JointMotion:

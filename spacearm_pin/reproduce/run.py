@@ -24,7 +24,7 @@ from ..dynamics import paper_inverse_dynamics, paper_kinetic_energy
 from ..model.arm import ArmParams
 from ..model.batch import BatchRnea
 from ..model.inertia import check_inertias
-from ..model.limits import CAPTURE_TOLERANCE
+from ..model.limits import CAPTURE_TOLERANCE, urdf_limit
 from ..model.params import read_urdf_params
 from ..motion.kinematics import ArmKinematics
 from ..motion.simulate import simulate
@@ -391,11 +391,8 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
     table = compare_planners(robot, COMPARE_START, COMPARE_GOAL, keep=series)
     plot_comparison(table, folder / "planner_comparison.png", "planners driving the real arm")
     by = {r["label"]: r for r in table}
-    plot_planner_limits(
-        series, by, np.asarray(robot.model.effortLimit, float),
-        TIP_SPEED_LIMIT, folder / LIMITS_FIGURE,
-    )  # fmt: skip
-    effort = np.asarray(robot.model.effortLimit, float)
+    effort = urdf_limit(robot.model.effortLimit)  # a zero or missing limit is no limit
+    plot_planner_limits(series, by, effort, TIP_SPEED_LIMIT, folder / LIMITS_FIGURE)
     over = {
         label: [
             [j + 1, peak, float(effort[j])]
