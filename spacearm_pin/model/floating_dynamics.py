@@ -24,27 +24,44 @@ from .floating import BASE_NV, FloatingRobot
 from .floating_state import IDENTITY_POSE, full_configuration, twist_local_to_world, twist_world_to_local
 
 
+def spatial_inertia_inverse(mass: np.ndarray, skew: np.ndarray, inertia: np.ndarray) -> np.ndarray:
+    """Inverses of rigid bodies' spatial inertias from their parts, in closed form, shape (N, 6, 6).
+
+    ``[[1/m - C K C, C K], [-K C, K]]`` with ``C = [c]x`` and ``K = I_C^-1`` (``omega = K (n - c x f)``,
+    ``v = f / m + c x omega``); ``K`` comes from the adjugate of the symmetric ``I_C`` (cheaper than
+    LAPACK on stacks of 3x3 matrices).
+
+    Args:
+        mass: masses [kg], shape (N,).
+        skew: ``[c]x`` of the centres of mass [m], shape (N, 3, 3).
+        inertia: rotational inertias about the centres of mass [kg m^2], shape (N, 3, 3).
+    """
+    rows = [inertia[:, 0], inertia[:, 1], inertia[:, 2]]
+    adjugate = np.stack([np.cross(rows[1], rows[2]), np.cross(rows[2], rows[0]), np.cross(rows[0], rows[1])], 1)
+    k = adjugate / np.einsum("ni,ni->n", rows[0], adjugate[:, 0])[:, None, None]
+    skew_k = skew @ k
+    out = np.empty((len(mass), BASE_NV, BASE_NV))
+    out[:, :3, :3] = np.eye(3) / mass[:, None, None] - skew_k @ skew
+    out[:, :3, 3:] = skew_k
+    out[:, 3:, :3] = np.swapaxes(skew_k, 1, 2)  # -K C = (C K)^T: K symmetric, C skew
+    out[:, 3:, 3:] = k
+    return out
+
+
 def composite_inverse(composite: pin.Inertia) -> np.ndarray:
     """Inverse (6, 6) of a rigid body's spatial inertia from its mass, CoM and inertia about the CoM.
 
-    ``[[1/m - C K C, C K], [-K C, K]]`` with ``C = [c]x`` and ``K = I_C^-1``. Built from the
-    parts Pinocchio composes (``data.Ycrb[1]`` after a CRBA: the whole system seen from
-    base_link), never from the 6x6 matrix about base_link's origin, whose rotational block
-    ``I_C + m [c]x^T [c]x`` loses ``I_C`` to rounding when a heavy satellite's CoM lies off the
-    origin (1e12 kg one metre away: ``m |c|^2`` is 1e12 against ``I_C`` of 1e3 kg m^2).
+    Built from the parts Pinocchio composes (``data.Ycrb[1]`` after a CRBA: the whole system
+    seen from base_link), never from the 6x6 matrix about base_link's origin, whose rotational
+    block ``I_C + m [c]x^T [c]x`` loses ``I_C`` to rounding when a heavy satellite's CoM lies off
+    the origin (1e12 kg one metre away: ``m |c|^2`` is 1e12 against ``I_C`` of 1e3 kg m^2).
+    See :func:`spatial_inertia_inverse`.
 
     Args:
         composite: the body's ``pin.Inertia``, in the frame the inverse is wanted in.
     """
-    skew = pin.skew(np.asarray(composite.lever))
-    k = np.linalg.inv(np.asarray(composite.inertia))
-    skew_k = skew @ k
-    out = np.empty((BASE_NV, BASE_NV))
-    out[:3, :3] = np.eye(3) / composite.mass - skew_k @ skew
-    out[:3, 3:] = skew_k
-    out[3:, :3] = skew_k.T
-    out[3:, 3:] = k
-    return out
+    skew = pin.skew(np.asarray(composite.lever))[None]
+    return spatial_inertia_inverse(np.array([composite.mass]), skew, np.asarray(composite.inertia)[None])[0]
 
 
 def _blocks(robot: FloatingRobot, q_full: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .floating import BASE_NV, FloatingRobot
+from .floating_dynamics import spatial_inertia_inverse
 from .floating_state import full_configuration
 
 #: Above this ``m |c|^2 / lambda_min(I_C)`` of the whole system (its mass, its CoM's distance from
@@ -37,36 +38,6 @@ CHUNK = 2048
 #: Row and column indices that read a symmetric 3x3 matrix from its upper triangle.
 _UPPER_ROW = np.minimum.outer(np.arange(3), np.arange(3))
 _UPPER_COL = np.maximum.outer(np.arange(3), np.arange(3))
-
-
-def _inverse_spatial_inertia(h_b: np.ndarray) -> np.ndarray:
-    """Inverses of rigid-body spatial inertias, in closed form, shape (N, 6, 6).
-
-    ``H_b`` (base_link axes, about its origin) is the whole system's spatial inertia
-    ``[[m 1, -m C], [m C, I_C - m C C]]`` with ``C = [c]x`` (mass m, CoM c, rotational inertia
-    I_C about the CoM), whose inverse is ``[[1/m - C K C, C K], [-K C, K]]`` with ``K = I_C^-1``
-    (``omega = K (n - c x f)``, ``v = f / m + c x omega``). Only the upper triangle of
-    ``H_b`` is read; ``K`` comes from the adjugate of the symmetric ``I_C`` (cheaper than
-    LAPACK on stacks of 3x3 matrices).
-
-    Args:
-        h_b: the base block of the CRBA, shape (N, 6, 6).
-    """
-    mass = h_b[:, 0, 0]
-    skew = -h_b[:, 0:3, 3:6] / mass[:, None, None]  # C = [c]x
-    i_c = h_b[:, 3 + _UPPER_ROW, 3 + _UPPER_COL] + mass[:, None, None] * skew @ skew
-    adjugate = np.stack(
-        [np.cross(i_c[:, 1], i_c[:, 2]), np.cross(i_c[:, 2], i_c[:, 0]), np.cross(i_c[:, 0], i_c[:, 1])], 1
-    )
-    k = adjugate / np.einsum("ni,ni->n", i_c[:, 0], adjugate[:, 0])[:, None, None]
-    skew_k = skew @ k
-    out = np.empty((len(h_b), BASE_NV, BASE_NV))
-    out[:, :3, :3] = -skew_k @ skew
-    out[:, :3, :3] += np.eye(3) / mass[:, None, None]
-    out[:, :3, 3:] = skew_k
-    out[:, 3:, :3] = np.swapaxes(skew_k, 1, 2)  # -K C = (C K)^T: K symmetric, C skew
-    out[:, 3:, 3:] = k
-    return out
 
 
 def _reduced_inertia(mass: np.ndarray, solved: np.ndarray) -> np.ndarray:
@@ -161,17 +132,19 @@ class ReducedInverseDynamics:
         q_full = full_configuration(self.robot, q)
         model, data, crba = self.robot.model, self._data, pin.crba
         mass = np.empty((len(q_full), model.nv, model.nv))
-        if self.exact:  # from the composite Pinocchio keeps (mass, CoM, I_C): slower, no cancellation
-            from .floating_dynamics import composite_inverse
-
-            h_b_inv = np.empty((len(q_full), BASE_NV, BASE_NV))
+        if self.exact:  # the composite Pinocchio keeps (mass, CoM, I_C): slower, no cancellation
+            masses, skew, inertias = np.empty(len(q_full)), np.empty((len(q_full), 3, 3)), np.empty((len(q_full), 3, 3))
             for i, qf in enumerate(q_full):
                 mass[i] = crba(model, data, qf)
-                h_b_inv[i] = composite_inverse(data.Ycrb[1])
-            return q_full, mass, h_b_inv, h_b_inv @ mass[:, :BASE_NV, BASE_NV:]
-        for i, qf in enumerate(q_full):
-            mass[i] = crba(model, data, qf)
-        h_b_inv = _inverse_spatial_inertia(mass[:, :BASE_NV, :BASE_NV])
+                system = data.Ycrb[1]
+                masses[i], skew[i], inertias[i] = system.mass, pin.skew(system.lever), system.inertia
+        else:  # read back from H_b (upper triangle): m, [c]x = -H_b[:3, 3:] / m, I_C = I_O + m [c]x [c]x
+            for i, qf in enumerate(q_full):
+                mass[i] = crba(model, data, qf)
+            masses = mass[:, 0, 0]
+            skew = -mass[:, 0:3, 3:6] / masses[:, None, None]
+            inertias = mass[:, 3 + _UPPER_ROW, 3 + _UPPER_COL] + masses[:, None, None] * skew @ skew
+        h_b_inv = spatial_inertia_inverse(masses, skew, inertias)
         return q_full, mass, h_b_inv, h_b_inv @ mass[:, :BASE_NV, BASE_NV:]
 
     def base_motion(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
