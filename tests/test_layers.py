@@ -13,19 +13,21 @@ import spacearm_pin
 
 PACKAGE = Path(spacearm_pin.__file__).parent
 #: Modules every layer may use: errors, constants, safe output, one-line text, signals,
-#: size and finiteness checks, lazy exports.
-FOUNDATION = {"exceptions", "constants", "atomic", "csv_table", "text", "interrupts", "finite", "_lazy"}
+#: size and finiteness checks, lazy exports, progress on stderr.
+FOUNDATION = {"exceptions", "constants", "atomic", "csv_table", "text", "interrupts", "finite", "_lazy", "progress"}
 #: Layer (first component below spacearm_pin) -> the layers it may import from.
 ALLOWED = {
     "model": {"model"},
     "dynamics": {"model", "dynamics"},
+    "symbolic": {"model", "dynamics", "symbolic"},
     "motion": {"model", "motion"},
-    "verify": {"model", "dynamics", "verify"},
+    "verify": {"model", "dynamics", "symbolic", "verify"},
     "viewer": {"model", "motion", "viewer"},
     "plots": {"model", "motion", "plots"},
-    "testing": {"model", "dynamics", "verify", "testing"},
-    "reproduce": {"model", "dynamics", "verify", "motion", "viewer", "plots", "reproduce"},
-    "cli": {"model", "dynamics", "verify", "motion", "viewer", "plots", "reproduce", "cli"},
+    "testing": {"model", "dynamics", "symbolic", "verify", "testing"},
+    "sweep": {"model", "dynamics", "symbolic", "verify", "motion", "sweep"},
+    "reproduce": {"model", "dynamics", "symbolic", "verify", "motion", "viewer", "plots", "sweep", "reproduce"},
+    "cli": {"model", "dynamics", "symbolic", "verify", "motion", "viewer", "plots", "sweep", "reproduce", "cli"},
     "__main__": {"cli"},
 }
 
