@@ -138,6 +138,9 @@ _ELSEWHERE = {
     "MotionFileError": "viewer.motion_file",
     "PortError": "viewer.server",
     "PoseRequestError": "viewer.posing",
+    "SweepSpecError": "sweep.spec",
+    "SweepRuntimeError": "sweep.engine",
+    "ResumeError": "sweep.results",
 }
 
 

@@ -29,6 +29,7 @@ from .common import (
 )
 from .motion import cmd_plan, cmd_simulate, cmd_torques
 from .reproduce import cmd_reproduce
+from .sweep import cmd_sweep
 from .verify import cmd_info, cmd_verify
 from .view import cmd_view
 
@@ -222,6 +223,21 @@ def build_parser() -> argparse.ArgumentParser:
         "figures and the 3-D motions, no network needed (about 4 MB, a few seconds more)",
     )  # fmt: skip
     rep.set_defaults(func=cmd_reproduce)
+
+    sweep = sub.add_parser(
+        "sweep", help="run torques, simulate, plan or verify over many samples of its parameters (grids, "
+        "seeded draws) on Dask; rows in Parquet and CSV, a summary of the margins",
+    )  # fmt: skip
+    sweep.add_argument("spec", metavar="SPEC.toml", help="the sweep: command, options, parameters, outputs")
+    sweep.add_argument("--out", metavar="results.parquet", help="the table (and its .csv twin; default SPEC.parquet)")
+    sweep.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)"
+    )
+    sweep.add_argument("--workers", type=positive_int, help="local worker processes (default: the cores)")
+    sweep.add_argument("--resume", action="store_true", help="finish an interrupted sweep: only the missing samples")
+    sweep.add_argument("--plot", metavar="sweep.png", help="the outputs' distributions and the margins")
+    sweep.add_argument("--json", action="store_true", help="print the summary as JSON")
+    sweep.set_defaults(func=cmd_sweep)
     return parser
 
 

@@ -1,0 +1,234 @@
+"""``spacearm sweep SPEC.toml``: a command over many samples of its parameters, on Dask or in process."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+from .common import UsageError
+
+#: Option values that are paths (relative ones are taken from the spec's folder).
+PATH_OPTIONS = ("waypoints", "urdf")
+#: Swept parameter -> the command-line option that sets it (a link's: none, see :func:`_rerun`).
+PARAMETER_OPTIONS = {
+    "satellite.mass": "base_mass", "satellite.com": "base_com", "satellite.inertia": "base_inertia",
+    "payload": "payload", "gravity": "gravity", "speed": "speed", "rate": "rate",
+}  # fmt: skip
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, list | tuple):
+        return ",".join(_text(v) for v in value)
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def _argv(command: str, options: dict[str, Any]) -> list[str]:
+    """The command line (after ``spacearm COMMAND``) of the spec's options."""
+    argv: list[str] = []
+    for key, value in options.items():
+        if command == "torques" and key == "waypoints":
+            argv.insert(0, _text(value))
+            continue
+        flag = "--" + key.replace("_", "-")
+        if value is True:
+            argv.append(flag)
+        elif value is not False and value is not None:
+            argv += [flag, _text(value)]
+    return argv
+
+
+def _spec_options(spec) -> dict[str, Any]:
+    """The spec's options with relative paths taken from the spec's folder."""
+    options = {}
+    for key, value in spec.options.items():
+        if key in PATH_OPTIONS and isinstance(value, str) and value.strip() and not Path(value).is_absolute():
+            value = str((spec.path.parent / value).resolve())
+        options[key] = value
+    return options
+
+
+def _parse(spec, options: dict[str, Any]) -> argparse.Namespace:
+    from . import build_parser
+
+    try:
+        return build_parser().parse_args([spec.command, *_argv(spec.command, options)])
+    except UsageError as exc:
+        raise UsageError(f"{spec.path}: options: {exc}") from None
+
+
+def _job_options(spec, args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
+    """The parsed options a worker needs, checked as the command checks them; and the nominal robot."""
+    from .common import floating_robot, gravity_option, motion_robot, parse_vector, resolve_urdf
+
+    urdf = resolve_urdf(args)
+    robot = motion_robot(args)
+    floating = floating_robot(args) if spec.command != "plan" else None
+    o: dict[str, Any] = {"urdf": None if urdf is None else str(urdf), "gravity": gravity_option(args)}
+    o["base"] = getattr(args, "base", "fixed")
+    if floating is not None:
+        o["base_mass"] = parse_vector(args.base_mass, length=1, name="--base-mass")[0] if args.base_mass else None
+        o["base_inertia"] = (
+            parse_vector(args.base_inertia, length=3, name="--base-inertia") if args.base_inertia else None
+        )
+        o["base_com"] = parse_vector(args.base_com, length=3, name="--base-com") if args.base_com else None
+    nv = robot.model.nv
+    if spec.command == "torques":
+        from ..motion.profiles import read_waypoints
+
+        waypoints = read_waypoints(args.waypoints, robot.joint_names, nv)
+        timed = waypoints.times is not None
+        if timed and (args.speed is not None or any(p.name == "speed" for p in spec.parameters)):
+            raise UsageError(
+                f"{spec.path}: speed times waypoints without times, and {waypoints.path.name} has a t column"
+            )
+        if args.elbow is not None and waypoints.kind == "q":
+            raise UsageError(f"{spec.path}: elbow chooses the IK branch of x,y,z waypoints; {waypoints.path.name} "
+                             "gives joint angles")  # fmt: skip
+        o.update(
+            {k: getattr(args, k) for k in ("waypoints", "frame", "path", "elbow", "payload", "track", "rate", "speed")}
+        )
+    elif spec.command == "simulate":
+        o["torque"] = parse_vector(args.torque, length=nv, name="--torque")
+        o["q0"] = parse_vector(args.q0, length=nv, name="--q0") if args.q0 is not None else None
+        o["v0"] = parse_vector(args.v0, length=nv, name="--v0") if args.v0 is not None else None
+        if floating is not None and args.model != "aba":
+            raise UsageError("--base floating simulates with Pinocchio's ABA: leave out model")
+        o.update({k: getattr(args, k) for k in ("duration", "dt", "rtol", "atol", "stop_at_limits", "model")})
+    elif spec.command == "plan":
+        from .motion import _check_plan_options
+
+        _check_plan_options(args)
+        o["start"] = parse_vector(args.start, length=3, name="--start")
+        o["goal"] = parse_vector(args.goal, length=3, name="--goal")
+        o.update({k: getattr(args, k) for k in ("method", "points", "step", "speed", "tol", "geometry_only", "frame")})
+    else:
+        checks = args.checks if args.checks is not None else frozenset({"joints", "diagnosis", "structure", "energy"})
+        if args.no_structure:
+            checks = checks - {"structure", "energy"}
+        o.update({k: getattr(args, k) for k in ("model", "samples", "seed", "rtol", "atol")})
+        o["checks"] = sorted(checks)
+    return o, robot
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``spacearm sweep``: run the spec's samples, write the table, print the summary."""
+    from .. import progress
+    from ..model.arm import is_paper_arm
+    from ..sweep.commands import OUTPUTS, SweepJob
+    from ..sweep.draws import sample_values
+    from ..sweep.results import PartStore, fingerprint, write_results
+    from ..sweep.spec import read_spec
+    from .common import check_outputs
+
+    if args.scheduler is not None and args.workers is not None:
+        raise UsageError("--scheduler and --workers: the scheduler's cluster has its own workers; give one of them")
+    spec = read_spec(args.spec)
+    options = _spec_options(spec)
+    parsed = _parse(spec, options)
+    job_options, robot = _job_options(spec, parsed)
+    urdf = job_options["urdf"]
+    from ..model.urdf_file import default_urdf_path
+
+    urdf_text = Path(urdf or default_urdf_path()).read_text(encoding="utf-8")
+    if any(p.link is not None for p in spec.parameters):
+        from ..sweep.links import check_links, inertia_problem
+
+        links = [frame.name for frame in robot.model.frames if frame.type.name == "BODY"]
+        check_links(spec.path, urdf_text, spec.parameters, links)
+        samples = sample_values(spec, inertia_problem(urdf_text))
+    else:
+        samples = sample_values(spec)
+    files = {}
+    if spec.command == "torques":
+        files[job_options["waypoints"]] = Path(job_options["waypoints"]).read_text(encoding="utf-8-sig")
+    job = SweepJob(
+        spec.command, job_options,
+        tuple((p.name, tuple(p.columns), p.link, None if p.link is None else p.name.rpartition(".")[2])
+              for p in spec.parameters),
+        spec.outputs or OUTPUTS[spec.command], robot.model.nv, urdf_text, files, is_paper_arm(robot),
+    )  # fmt: skip
+    out = Path(args.out) if args.out else Path(spec.path.stem + ".parquet")
+    if out.suffix != ".parquet":
+        raise UsageError(f"--out {args.out!r}: expected a .parquet file (its .csv twin is written beside it)")
+    csv = out.with_suffix(".csv")
+    worst_urdf = out.with_suffix(".worst.urdf") if any(p.link for p in spec.parameters) else None
+    inputs = [spec.path, urdf, job_options.get("waypoints")]
+    check_outputs({"--out": str(out), "--out (CSV)": str(csv), "--plot": args.plot,
+                   "--out (worst URDF)": None if worst_urdf is None else str(worst_urdf)}, inputs=inputs)  # fmt: skip
+    key = fingerprint({"job": job.__dict__, "samples": samples})
+    store = PartStore(out, job.columns, key)
+    done = store.open(args.resume)
+    progress.configure(not args.json, "spacearm sweep")
+    executor = _executor(args, len(samples) - len(done))
+    progress.stage(f"{len(samples) - len(done)} of {len(samples)} samples on {executor.description}")
+    try:
+        with executor:
+            from ..sweep.run import run_sweep
+
+            run_sweep(job, samples, store, done, executor, spec.chunk)
+    except BaseException as exc:
+        from ..exceptions import SpacearmError
+
+        if isinstance(exc, KeyboardInterrupt | SpacearmError):
+            kept = len(store.read())
+            print(f"spacearm: sweep: {kept} of {len(samples)} samples kept in {store.folder}; run the same command "
+                  "with --resume to compute only the missing ones", file=sys.stderr, flush=True)  # fmt: skip
+        raise
+    table = store.read()
+    if table.num_rows != len(samples):
+        from ..sweep.engine import SweepRuntimeError
+
+        raise SweepRuntimeError(f"{table.num_rows} of {len(samples)} samples came back; run again with --resume")
+    from ..atomic import at_once
+
+    with at_once():
+        write_results(table, out, csv)
+    store.remove()
+    from ..sweep.summary import format_summary, plot_sweep, summarize
+
+    def rerun(params: dict[str, Any]) -> str:
+        return _rerun(spec, options, params, worst_urdf)
+
+    summary = summarize(table, job.parameter_columns, job.output_columns, rerun)
+    if worst_urdf is not None and "worst" in summary:
+        from ..atomic import write_text_atomic
+        from ..sweep.links import with_link_parameters
+
+        changes = [(p.link, p.name.rpartition(".")[2], _value(p, summary["worst"]["parameters"]))
+                   for p in spec.parameters if p.link is not None]  # fmt: skip
+        write_text_atomic(worst_urdf, with_link_parameters(urdf_text, changes))
+    if args.plot:
+        plot_sweep(table, job.parameter_columns, job.output_columns, args.plot)
+    summary = {"command": spec.command, "results": str(out), "csv": str(csv), **summary}
+    print(json.dumps(summary, indent=2) if args.json else format_summary(summary, f"{out} and {csv}"))
+    return 0
+
+
+def _value(parameter, params: dict[str, Any]) -> Any:
+    return params[parameter.columns[0]] if len(parameter.columns) == 1 else tuple(params[c] for c in parameter.columns)
+
+
+def _rerun(spec, options: dict[str, Any], params: dict[str, Any], worst_urdf: Path | None) -> str:
+    """The normal command line of one sample: the spec's options with the sample's parameters."""
+    chosen = dict(options)
+    for p in spec.parameters:
+        if p.link is not None:
+            chosen.pop("robot", None)
+            chosen["urdf"] = str(worst_urdf)
+        else:
+            chosen[PARAMETER_OPTIONS[p.name]] = _value(p, params)
+    return shlex.join(["spacearm", spec.command, *_argv(spec.command, chosen)])
+
+
+def _executor(args: argparse.Namespace, todo: int):
+    """The engine: the cluster at ``--scheduler``, or a local cluster of ``--workers`` (default: the cores)."""
+    from ..sweep.engine import DaskCluster, cpu_count
+
+    if args.scheduler is not None:
+        return DaskCluster(scheduler=args.scheduler)
+    workers = args.workers if args.workers is not None else max(1, min(cpu_count(), todo))
+    return DaskCluster(workers=workers)

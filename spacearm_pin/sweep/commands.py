@@ -1,0 +1,385 @@
+"""One sample of a sweep through the library functions behind its command.
+
+:func:`run_sample` computes what ``spacearm torques|simulate|plan|verify`` computes for the
+sample's parameters (the same functions, called the same way, with one Pinocchio thread) and
+keeps the outputs asked for. A sample whose input the command refuses, or whose computation
+fails (the integrator gives up), is a row with its ``error`` (and NaN outputs), not a crash.
+
+Outputs (columns; ``_jK`` one per joint, margins ``1 - value / limit``, negative past the limit):
+
+* torques: ``peak_torque`` (``peak_torque_jK`` [N m or N]), ``torque_margin``
+  (``torque_margin_jK`` against the URDF's effort limit), ``peak_power`` [W] and
+  ``power_margin`` (table 1's 2000 W, the arm only), ``tip_speed`` (``peak_tip_speed`` [m/s]) and
+  ``tip_speed_margin`` (table 1's 0.3 m/s), ``miss`` [m] (the frame's largest distance from a
+  Cartesian waypoint: in the inertial frame with the satellite free) and ``miss_margin`` (against
+  table 1's +-50 mm), ``base_rotation`` [rad] (the satellite's largest rotation), ``within_limits``;
+* simulate: ``final_q`` (``final_q_jK``), ``base_rotation`` [rad], ``base_displacement`` [m],
+  ``energy_error`` [J] (fixed base), ``limit_events`` (joint-range events);
+* plan: ``points``, ``miss`` (the plan's final error [m]), ``duration`` [s] (timed plans);
+* verify: ``verdict`` (passed), ``worst_error`` [N m] (largest ``|model - reference|`` of any
+  joint), ``worst_joint``.
+
+``contact`` is a hook: a command whose summary reports contact (an entry ``"contact"``, being
+added to the motion commands by another issue) is listed in :data:`CONTACT_COMMANDS`, and the
+row then carries :func:`contact_figure` of its summary. No command reports it yet, so asking for
+it is refused with that explanation; no value is made up.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: The outputs of each command (see the module docstring).
+OUTPUTS: dict[str, tuple[str, ...]] = {
+    "torques": ("peak_torque", "torque_margin", "peak_power", "power_margin", "tip_speed", "tip_speed_margin",
+                "miss", "miss_margin", "base_rotation", "within_limits"),
+    "simulate": ("final_q", "base_rotation", "base_displacement", "energy_error", "limit_events"),
+    "plan": ("points", "miss", "duration"),
+    "verify": ("verdict", "worst_error", "worst_joint"),
+}  # fmt: skip
+#: Outputs that are one column per joint.
+PER_JOINT = {"peak_torque": "peak_torque", "torque_margin": "torque_margin", "final_q": "final_q"}
+#: Outputs that are booleans (else numbers).
+BOOLEAN = ("within_limits", "verdict")
+#: Output name -> its column when it is not the name.
+COLUMN = {"tip_speed": "peak_tip_speed"}
+#: The contact hook: commands whose summary has a ``"contact"`` entry (none yet).
+CONTACT_COMMANDS: tuple[str, ...] = ()
+#: Columns every row has besides its parameters and outputs.
+META_COLUMNS = ("sample", "error", "warning")
+
+
+def contact_figure(summary: dict[str, Any]) -> float | None:
+    """The contact figure of a command's summary (the hook, see the module docstring)."""
+    value = summary.get("contact")
+    return None if value is None else float(value)
+
+
+@dataclass(frozen=True)
+class SweepJob:
+    """Everything a worker needs for a chunk of samples (plain data: it travels to Dask workers).
+
+    Attributes:
+        command: the command swept.
+        options: its parsed options (``urdf``: path or ``None`` for the arm, ``gravity``,
+            ``base``, ``base_mass``, ``base_inertia``, ``base_com``, and the command's own).
+        parameters: (name, columns, link, link key) of each swept parameter.
+        outputs: the outputs kept.
+        nv: the robot's joint count.
+        urdf_text: the URDF's text (for link parameters, and for workers without the file).
+        files: input files (waypoints): path -> text, written where a worker lacks them.
+        table1: the robot is the paper's arm (table 1's limits apply, as for the normal command).
+    """
+
+    command: str
+    options: dict[str, Any]
+    parameters: tuple[tuple[str, tuple[str, ...], str | None, str | None], ...]
+    outputs: tuple[str, ...]
+    nv: int
+    urdf_text: str | None = None
+    files: dict[str, str] = field(default_factory=dict)
+    table1: bool = False
+
+    @property
+    def output_columns(self) -> list[str]:
+        """The rows' output columns, in order."""
+        out = []
+        for name in self.outputs:
+            if name in PER_JOINT:
+                out += [f"{PER_JOINT[name]}_j{k + 1}" for k in range(self.nv)]
+            else:
+                out.append(COLUMN.get(name, name))
+        return out
+
+    @property
+    def parameter_columns(self) -> list[str]:
+        """The rows' parameter columns, in the spec's order."""
+        return [c for _, columns, _, _ in self.parameters for c in columns]
+
+    @property
+    def columns(self) -> list[str]:
+        """Every column of a row: ``sample``, the parameters, the outputs, ``error``, ``warning``."""
+        return ["sample", *self.parameter_columns, *self.output_columns, "error", "warning"]
+
+
+def run_chunk(job: SweepJob, chunk: list[tuple[int, dict[str, float]]]) -> list[dict[str, Any]]:
+    """The rows of a chunk of ``(index, parameters)`` samples, in order (the task of the engine)."""
+    return [run_sample(job, index, sample) for index, sample in chunk]
+
+
+def run_sample(job: SweepJob, index: int, sample: dict[str, float]) -> dict[str, Any]:
+    """One row: the sample's parameters, its outputs (NaN/None after an error), ``error``, ``warning``."""
+    from ..finite import quiet_floating_point
+    from ..text import one_line
+
+    row: dict[str, Any] = {"sample": index, **sample}
+    error = None
+    with warnings.catch_warnings(record=True) as caught, tempfile.TemporaryDirectory(prefix="spacearm-sweep-") as tmp:
+        warnings.simplefilter("always")
+        try:
+            with quiet_floating_point():
+                values = _COMMANDS[job.command](job, _Sample(job, sample, Path(tmp)))
+        except (KeyboardInterrupt, SystemExit, MemoryError):
+            raise
+        except Exception as exc:  # a refused input or a failed computation: the row says which
+            error = f"{type(exc).__name__}: {one_line(str(exc))}"
+            values = {}
+    for column in job.output_columns:
+        value = values.get(column)
+        row[column] = value if value is not None or column in BOOLEAN else float("nan")
+    row["error"] = error
+    messages = list(dict.fromkeys(one_line(str(w.message)) for w in caught))
+    row["warning"] = "; ".join(messages) if messages else None
+    return row
+
+
+class _Sample:
+    """The options of a sample: the spec's, with the sample's parameters in their place."""
+
+    def __init__(self, job: SweepJob, sample: dict[str, float], tmp: Path):
+        self.job, self.tmp = job, tmp
+        self.values: dict[str, Any] = {}
+        self.links: list[tuple[str, str, Any]] = []
+        for name, columns, link, what in job.parameters:
+            value = sample[columns[0]] if len(columns) == 1 else tuple(sample[c] for c in columns)
+            if link is not None:
+                self.links.append((link, str(what), value))
+            else:
+                self.values[name] = value
+
+    def option(self, name: str, parameter: str | None = None) -> Any:
+        """The sample's value of ``parameter`` if swept, else the spec's option ``name``."""
+        if parameter is not None and parameter in self.values:
+            return self.values[parameter]
+        return self.job.options.get(name)
+
+    def urdf(self) -> Path | None:
+        """The sample's URDF: the spec's, or its text with the links' inertials changed."""
+        original = self.job.options.get("urdf")
+        if not self.links:
+            if original is None or (self.job.urdf_text is not None and _has_text(original, self.job.urdf_text)):
+                return None if original is None else Path(original)
+        from .links import with_link_parameters
+
+        text = self.job.urdf_text or ""
+        if self.links:
+            text = with_link_parameters(text, self.links)
+        path = self.tmp / (Path(original).name if original else "spacearm.urdf")
+        path.write_text(text, encoding="utf-8")
+        return path
+
+    def file(self, path: str) -> Path:
+        """An input file: the spec's, or its text written here when this worker lacks it."""
+        text = self.job.files.get(path)
+        if text is None or _has_text(path, text):
+            return Path(path)
+        copy = self.tmp / Path(path).name
+        copy.write_text(text, encoding="utf-8")
+        return copy
+
+    def robot(self):
+        """The sample's robot (fixed base, its gravity)."""
+        from ..model.batch import check_one_dof_joints
+        from ..model.robot import load_robot
+
+        gravity = self.option("gravity", "gravity")
+        if gravity is not None:
+            from ..verify.limits import check_gravity
+
+            check_gravity(list(gravity), "gravity")
+        robot = load_robot(self.urdf(), gravity=gravity, with_visuals=False)
+        check_one_dof_joints(robot.model)
+        return robot
+
+    def floating(self):
+        """The sample's robot on its free satellite (``None`` for a fixed base)."""
+        if self.job.options.get("base") != "floating":
+            return None
+        from ..model.floating import load_floating_robot
+
+        return load_floating_robot(
+            self.urdf(), base_mass=self.option("base_mass", "satellite.mass"),
+            base_inertia=self.option("base_inertia", "satellite.inertia"),
+            base_com=self.option("base_com", "satellite.com"), with_visuals=False,
+        )  # fmt: skip
+
+
+def _has_text(path: str | Path, text: str) -> bool:
+    with contextlib.suppress(OSError, UnicodeDecodeError):
+        return Path(path).read_text(encoding="utf-8") == text
+    return False
+
+
+def _margin(value: float | None, limit: float | None) -> float | None:
+    if value is None or limit is None or not np.isfinite(limit) or limit <= 0:
+        return None
+    return 1.0 - float(value) / float(limit)
+
+
+def _torques(job: SweepJob, s: _Sample) -> dict[str, Any]:
+    """``spacearm torques``: :func:`~spacearm_pin.motion.profiles.plan_profile`, every block, the summary."""
+    from dataclasses import replace
+
+    from ..model.frames import add_payload, default_frame
+    from ..model.limits import CAPTURE_TOLERANCE, TIP_SPEED_LIMIT
+    from ..motion.profiles import plan_profile, read_waypoints
+
+    o = job.options
+    robot = s.robot()
+    waypoints = read_waypoints(s.file(o["waypoints"]), robot.joint_names, robot.model.nv)
+    speed = s.option("speed", "speed")
+    floating = s.floating()
+    payload = s.option("payload", "payload")
+    if payload:
+        model = add_payload(robot.model, o.get("frame"), payload)
+        robot = replace(robot, model=model, data=model.createData())
+        if floating is not None:
+            held = add_payload(floating.model, o.get("frame") or default_frame(robot.model), payload)
+            floating = replace(floating, model=held, data=held.createData())
+    plan = plan_profile(
+        waypoints, robot, rate=s.option("rate", "rate"), speed=TIP_SPEED_LIMIT if speed is None else speed, jobs=1,
+        frame=o.get("frame"), path=o.get("path", "joint"), elbow=o.get("elbow"), floating=floating,
+        track=o.get("track", "base"), table1=job.table1,
+    )  # fmt: skip
+    for _ in plan.blocks():
+        pass
+    summary = {**plan.tracker.summary(), **plan.floating_summary()}
+    out: dict[str, Any] = {}
+    for k, (peak, limit) in enumerate(zip(summary["peak_torque_Nm"], summary["effort_limit_Nm"], strict=True)):
+        out[f"peak_torque_j{k + 1}"] = float(peak)
+        out[f"torque_margin_j{k + 1}"] = _margin(peak, limit)
+    out["peak_power"] = float(summary["peak_power_W"])
+    out["power_margin"] = _margin(summary["peak_power_W"], summary["power_limit_W"])
+    out["peak_tip_speed"] = float(summary["peak_tip_speed_m_s"])
+    out["tip_speed_margin"] = _margin(summary["peak_tip_speed_m_s"], summary["tip_speed_limit_m_s"])
+    miss = summary.get("max_waypoint_miss_inertial_m") if floating is not None else summary.get("waypoint_miss_m")
+    out["miss"] = miss
+    out["miss_margin"] = _margin(miss, CAPTURE_TOLERANCE)
+    out["base_rotation"] = summary.get("max_base_rotation_rad")
+    out["within_limits"] = bool(summary["within_all_limits"])
+    return out
+
+
+def _simulate(job: SweepJob, s: _Sample) -> dict[str, Any]:
+    """``spacearm simulate``: :func:`~spacearm_pin.motion.simulate.simulate` or its free-flyer twin."""
+    from ..constants import FLOATING_ATOL, FLOATING_RTOL, SIM_ATOL, SIM_RTOL
+    from ..exceptions import SpacearmError
+    from ..motion.frame_kinematics import angle_limits
+
+    o = job.options
+    robot = s.robot()
+    nv = robot.model.nv
+    torque = np.asarray(o["torque"], float)
+    q0 = np.zeros(nv) if o.get("q0") is None else np.asarray(o["q0"], float)
+    v0 = np.zeros(nv) if o.get("v0") is None else np.asarray(o["v0"], float)
+    lower, upper = angle_limits(robot.model)
+    bad = np.flatnonzero((q0 < lower - 1e-12) | (q0 > upper + 1e-12))
+    if bad.size:
+        raise SpacearmError(f"q0: q{bad[0] + 1} = {q0[bad[0]]:g} is outside joint {bad[0] + 1}'s range")
+    floating = s.floating()
+    rtol, atol = o.get("rtol"), o.get("atol")
+    out: dict[str, Any] = {}
+    if floating is not None:
+        from ..motion.floating_motion import simulate_floating
+
+        motion = simulate_floating(
+            floating, torque, q0=q0, v0=v0, duration=o["duration"], dt=o["dt"], stop_at_limits=o["stop_at_limits"],
+            rtol=FLOATING_RTOL if rtol is None else rtol, atol=FLOATING_ATOL if atol is None else atol,
+        )  # fmt: skip
+        summary = motion.summary()
+        out["base_rotation"] = summary["max_base_rotation_rad"]
+        out["base_displacement"] = summary["max_base_displacement_m"]
+        q_final = motion.q[-1]
+    else:
+        from ..motion.simulate import simulate
+
+        hand = None
+        if o.get("model", "aba") != "aba":
+            from ..verify.builtin import builtin_model
+
+            hand = builtin_model(o["model"], robot)
+        result = simulate(
+            robot.model, torque, q0=q0, v0=v0, duration=o["duration"], dt=o["dt"],
+            rtol=SIM_RTOL if rtol is None else rtol, atol=SIM_ATOL if atol is None else atol,
+            stop_at_limits=o["stop_at_limits"], hand_model=hand,
+        )  # fmt: skip
+        summary = result.summary(torque)
+        out["energy_error"] = summary["energy"]["balance_error_J"]
+        q_final = result.q[-1]
+    out.update({f"final_q_j{k + 1}": float(q) for k, q in enumerate(q_final)})
+    out["limit_events"] = float(len(summary["events"]))
+    return out
+
+
+def _plan(job: SweepJob, s: _Sample) -> dict[str, Any]:
+    """``spacearm plan``: the planner, then (unless geometry only) the frame reaching every point."""
+    from ..motion.planners import bisection_plan, linear_plan, linear_points_count, smooth_plan
+
+    o = job.options
+    start, goal = np.asarray(o["start"], float), np.asarray(o["goal"], float)
+    speed = s.option("speed", "speed")
+    speed = 0.3 if speed is None else speed
+    if o["method"] == "linear":
+        points = o.get("points")
+        if points is None:
+            points = linear_points_count(start, goal, speed, o["step"]) if o.get("step") is not None else 100
+        plan = linear_plan(start, goal, points)
+    elif o["method"] == "bisection":
+        plan = bisection_plan(start, goal, 0.1 if o.get("tol") is None else o["tol"])
+    else:
+        plan = smooth_plan(start, goal, speed)
+    if not o.get("geometry_only"):
+        from ..motion.profiles import motion_kinematics
+
+        kin = motion_kinematics(s.robot(), o.get("frame"))
+        previous = None
+        for target in [start, *plan.points, goal]:
+            previous = kin.inverse(target, previous)
+    return {
+        "points": float(plan.count),
+        "miss": float(plan.final_error),
+        "duration": None if plan.times is None else float(plan.times[-1]),
+    }
+
+
+def _verify(job: SweepJob, s: _Sample) -> dict[str, Any]:
+    """``spacearm verify``: :func:`~spacearm_pin.verify.harness.verify_dynamics` on the sample's robot."""
+    from ..verify.builtin import BUILTIN_MODELS, builtin_model
+    from ..verify.harness import require_moving_joints, verify_dynamics
+    from ..verify.loader import model_from_spec
+    from ..verify.models import guard_process_exit
+
+    o = job.options
+    robot = s.robot()
+    require_moving_joints(robot)
+    checks = o["checks"]
+    with contextlib.redirect_stdout(open(os.devnull, "w")), guard_process_exit():
+        if o["model"] in BUILTIN_MODELS:
+            model = builtin_model(o["model"], robot)
+        else:
+            model = model_from_spec(o["model"], robot.model.nv, BUILTIN_MODELS)
+        reference = None
+        floating = s.floating()
+        if floating is not None:
+            from ..verify.floating_reference import FloatingReference
+
+            reference = FloatingReference(floating, robot.model, jobs=1)
+        report = verify_dynamics(
+            model, robot, samples=o["samples"], seed=o["seed"], rtol=o["rtol"], atol=o["atol"], jobs=1,
+            structure="structure" in checks, energy="energy" in checks, diagnose="diagnosis" in checks,
+            reference=reference,
+        )  # fmt: skip
+    errors = [jr.total.max_abs for jr in report.joints]
+    worst = int(np.argmax(errors))
+    return {"verdict": bool(report.passed), "worst_error": float(errors[worst]), "worst_joint": float(worst + 1)}
+
+
+_COMMANDS = {"torques": _torques, "simulate": _simulate, "plan": _plan, "verify": _verify}

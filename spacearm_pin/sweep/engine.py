@@ -1,0 +1,154 @@
+"""Run chunks of samples: in this process, or on Dask (``dask.distributed``), one API.
+
+:func:`run_chunks` hands each chunk's rows to ``on_chunk`` as soon as it is done (the caller
+writes it at once), in the order they finish. The executors:
+
+* :class:`InProcess`: the chunks one after the other in this process (no Dask): what a
+  serial loop gives, bit for bit; the reproduction uses it for its satellite-mass sweep;
+* :class:`DaskCluster`: a :class:`distributed.LocalCluster` of worker processes on this
+  machine (one thread each; by default as many as the cores, never more unless asked), or an
+  existing cluster at a scheduler's address. A worker that dies takes its running chunk with
+  it; the scheduler gives that chunk to another worker (up to Dask's
+  ``distributed.scheduler.allowed-failures``). A scheduler that goes away ends the run with
+  :class:`SweepRuntimeError`: every chunk finished before is kept by the caller.
+
+Chunks (:func:`chunk_samples`) are sized so that a task is many samples when samples are fast:
+:data:`CHUNKS_PER_WORKER` chunks per worker, at most :data:`MAX_DEFAULT_CHUNK` samples each.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from ..exceptions import SpacearmRuntimeError
+
+#: Chunks per worker by default (enough to balance uneven samples and to lose little with a worker).
+CHUNKS_PER_WORKER = 8
+#: Most samples of a default chunk.
+MAX_DEFAULT_CHUNK = 64
+#: Seconds to wait for a scheduler to answer.
+CONNECT_TIMEOUT_S = 20.0
+
+Task = Callable[[Any, list], list]
+
+
+class SweepRuntimeError(SpacearmRuntimeError):
+    """The engine failed on a valid sweep (a scheduler gone, a chunk lost): the finished chunks are kept.
+
+    Attributes:
+        reason: what failed.
+    """
+
+    def __init__(self, reason: str):
+        self.reason = reason
+        super().__init__(reason)
+
+
+def cpu_count() -> int:
+    """The cores this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def chunk_samples(items: Sequence[Any], workers: int, chunk: int | None = None) -> list[list[Any]]:
+    """Split ``items`` into consecutive chunks (``chunk`` items each; default from ``workers``)."""
+    if chunk is None:
+        chunk = max(1, min(MAX_DEFAULT_CHUNK, -(-len(items) // (CHUNKS_PER_WORKER * max(1, workers)))))
+    return [list(items[i : i + chunk]) for i in range(0, len(items), chunk)]
+
+
+class InProcess:
+    """Run the chunks in this process, in order."""
+
+    workers = 1
+    description = "in process"
+
+    def __enter__(self) -> InProcess:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        return None
+
+    def run(self, task: Task, job: Any, chunks: list[list], on_chunk: Callable[[list], None]) -> None:
+        """``on_chunk(task(job, chunk))`` for every chunk, as each finishes."""
+        for chunk in chunks:
+            on_chunk(task(job, chunk))
+
+
+class DaskCluster:
+    """Run the chunks on Dask: a local cluster of processes, or the cluster of ``scheduler``.
+
+    Args:
+        scheduler: ``tcp://HOST:PORT`` of a running ``dask scheduler`` (``None``: a local cluster).
+        workers: worker processes of the local cluster (default :func:`cpu_count`).
+        host: the local cluster's address (127.0.0.1: nothing listens beyond this machine).
+    """
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None, host: str = "127.0.0.1"):
+        self.scheduler, self.host = scheduler, host
+        self.workers = workers or cpu_count()
+        self.client: Any = None
+        self.cluster: Any = None
+        self.description = scheduler or f"{self.workers} local Dask worker process(es)"
+
+    def __enter__(self) -> DaskCluster:
+        from distributed import Client, LocalCluster
+
+        try:
+            if self.scheduler is None:
+                self.cluster = LocalCluster(
+                    n_workers=self.workers, threads_per_worker=1, processes=True, host=self.host,
+                    dashboard_address=None, silence_logs=logging.ERROR,
+                )  # fmt: skip
+                self.client = Client(self.cluster)
+            else:
+                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S)
+                self.client.get_versions(check=True)  # the workers' Python and packages must be the client's
+                self.workers = max(
+                    1, sum(w.get("nthreads", 1) for w in self.client.scheduler_info()["workers"].values())
+                )
+        except (OSError, TimeoutError) as exc:
+            self.__exit__()
+            raise SweepRuntimeError(f"cannot reach the Dask scheduler {self.scheduler or self.host}: {exc}") from None
+        except ValueError as exc:  # get_versions(check=True): mismatched packages
+            self.__exit__()
+            raise SweepRuntimeError(f"the Dask cluster's versions do not match this machine's: {exc}") from None
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        import contextlib
+
+        for thing in (self.client, self.cluster):
+            if thing is not None:
+                with contextlib.suppress(Exception):
+                    thing.close()
+        self.client = self.cluster = None
+
+    def run(self, task: Task, job: Any, chunks: list[list], on_chunk: Callable[[list], None]) -> None:
+        """``on_chunk(task(job, chunk))`` for every chunk, as each finishes."""
+        from distributed import as_completed
+
+        client = self.client
+        futures = [client.submit(task, job, chunk, pure=False) for chunk in chunks]
+        try:
+            for future in as_completed(futures):
+                try:
+                    rows = future.result()
+                except Exception as exc:  # a chunk lost (KilledWorker), or the scheduler gone (CancelledError)
+                    raise SweepRuntimeError(
+                        f"a chunk of {len(chunks[futures.index(future)])} samples was lost on the Dask cluster "
+                        f"({type(exc).__name__}: {exc})"
+                    ) from None
+                on_chunk(rows)
+        finally:
+            import contextlib
+
+            with contextlib.suppress(Exception):
+                client.cancel(futures)
+
+
+def run_chunks(executor: Any, task: Task, job: Any, chunks: list[list], on_chunk: Callable[[list], None]) -> None:
+    """Run ``task(job, chunk)`` for every chunk on ``executor``; ``on_chunk(rows)`` as each finishes."""
+    executor.run(task, job, chunks, on_chunk)

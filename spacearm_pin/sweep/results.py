@@ -1,0 +1,197 @@
+"""A sweep's rows on disk: a Parquet part per finished chunk, then one table (Parquet and CSV).
+
+While a sweep runs, ``RESULTS.parquet.parts/`` holds ``sweep.json`` (what the sweep is: its
+spec's fingerprint and columns) and a ``chunk-FIRST-LAST.parquet`` per finished chunk, each
+written to a temporary and renamed (:func:`~spacearm_pin.atomic.write_atomic`, at once even
+inside the command's all-or-nothing block): an interrupted sweep (Ctrl-C, a killed process,
+a scheduler gone) keeps every finished chunk, and a part is whole or absent. ``--resume``
+reads the parts and computes only the samples no part holds. At the end the parts are joined,
+sorted by sample, written as ``RESULTS.parquet`` and ``RESULTS.csv``, and the parts folder
+(ours) is removed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import shutil
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import SpacearmError
+from .commands import BOOLEAN
+
+#: The part folder's description file.
+DESCRIPTION = "sweep.json"
+#: What writes the part folders (a folder without it is not ours).
+GENERATOR = "spacearm sweep"
+
+
+class ResumeError(SpacearmError):
+    """A part folder that does not belong to this sweep, or ``--resume`` without one.
+
+    Attributes:
+        folder: the part folder.
+        reason: what is wrong and how to go on.
+    """
+
+    def __init__(self, folder: str | Path, reason: str):
+        self.folder, self.reason = str(folder), reason
+        super().__init__(f"{folder}: {reason}")
+
+
+def fingerprint(description: dict[str, Any]) -> str:
+    """A digest of what determines the rows (the job and the samples)."""
+    return hashlib.sha256(json.dumps(description, sort_keys=True, default=repr).encode()).hexdigest()
+
+
+def _type(column: str):
+    import pyarrow as pa
+
+    if column in ("sample",):
+        return pa.int64()
+    if column in ("error", "warning"):
+        return pa.string()
+    if column in BOOLEAN:
+        return pa.bool_()
+    return pa.float64()
+
+
+def schema(columns: Sequence[str]):
+    """The Parquet schema of the rows: ``sample`` int64, ``error``/``warning`` strings, booleans, floats."""
+    import pyarrow as pa
+
+    return pa.schema([(c, _type(c)) for c in columns])
+
+
+def table_of(rows: Sequence[dict[str, Any]], columns: Sequence[str]):
+    """Rows (dicts) as a :class:`pyarrow.Table` with :func:`schema`."""
+    import pyarrow as pa
+
+    return pa.Table.from_pylist([{c: row.get(c) for c in columns} for row in rows], schema=schema(columns))
+
+
+class PartStore:
+    """The part folder of a sweep writing ``out`` (see the module docstring).
+
+    Args:
+        out: the final Parquet file.
+        columns: the rows' columns.
+        key: :func:`fingerprint` of the sweep.
+    """
+
+    def __init__(self, out: str | Path, columns: Sequence[str], key: str):
+        self.out = Path(out)
+        self.folder = self.out.with_name(self.out.name + ".parts")
+        self.columns, self.key = list(columns), key
+
+    def _description(self) -> dict[str, Any] | None:
+        try:
+            data = json.loads((self.folder / DESCRIPTION).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+        return data if isinstance(data, dict) and data.get("generator") == GENERATOR else None
+
+    def open(self, resume: bool) -> set[int]:
+        """Start (or, with ``resume``, continue) the part folder; the samples already done.
+
+        Raises:
+            ResumeError: ``resume`` without a part folder of this sweep; a part folder there
+                without ``resume``; a folder that is not a sweep's.
+        """
+        from ..atomic import at_once, write_text_atomic
+
+        exists = self.folder.exists() or self.folder.is_symlink()
+        description = self._description() if exists else None
+        if exists and description is None:
+            raise ResumeError(
+                self.folder, "exists and is not a sweep's part folder: move it away or choose another --out"
+            )
+        if not resume:
+            if exists:
+                raise ResumeError(
+                    self.folder, "holds an interrupted sweep's finished samples: add --resume to compute only the "
+                    "missing ones (or remove the folder to start again)",
+                )  # fmt: skip
+            self.folder.mkdir()
+            with at_once():
+                write_text_atomic(
+                    self.folder / DESCRIPTION,
+                    json.dumps({"generator": GENERATOR, "fingerprint": self.key, "columns": self.columns}, indent=2),
+                )
+            return set()
+        if description is None:
+            raise ResumeError(
+                self.folder, "--resume: no interrupted sweep here (nothing to resume); leave --resume out"
+            )
+        if description.get("fingerprint") != self.key:
+            raise ResumeError(
+                self.folder, "--resume: these parts are of another sweep (its spec, options, inputs or samples "
+                "differ); resume with the same spec, or remove the folder to start again",
+            )  # fmt: skip
+        return {int(i) for i in self.read().column("sample").to_pylist()}
+
+    def write(self, rows: Sequence[dict[str, Any]]) -> Path:
+        """Write one finished chunk's rows as a part (renamed into place at once)."""
+        import pyarrow.parquet as pq
+
+        from ..atomic import at_once, write_atomic
+
+        first, last = rows[0]["sample"], rows[-1]["sample"]
+        table = table_of(rows, self.columns)
+        with at_once():
+            return write_atomic(
+                self.folder / f"chunk-{first:09d}-{last:09d}.parquet", lambda tmp: pq.write_table(table, tmp)
+            )
+
+    def read(self):
+        """Every part's rows, sorted by sample, one row per sample."""
+        import pyarrow as pa
+        import pyarrow.compute as pc
+        import pyarrow.parquet as pq
+
+        parts = [pq.read_table(p, schema=schema(self.columns)) for p in sorted(self.folder.glob("chunk-*.parquet"))]
+        table = pa.concat_tables(parts) if parts else schema(self.columns).empty_table()
+        table = table.take(pc.sort_indices(table, [("sample", "ascending")]))
+        samples = table.column("sample").to_pylist()
+        keep = [i for i, s in enumerate(samples) if i == 0 or samples[i - 1] != s]  # a chunk run twice: once
+        return table.take(keep) if len(keep) != len(samples) else table
+
+    def remove(self) -> None:
+        """Remove the part folder (ours: it has our description)."""
+        if self._description() is not None:
+            shutil.rmtree(self.folder)
+
+
+def write_results(table, parquet: str | Path, csv: str | Path | None) -> None:
+    """Write the joined table as Parquet and CSV (numbers in their shortest exact form, empty for NaN/none)."""
+    import pyarrow.parquet as pq
+
+    from ..atomic import write_atomic
+
+    write_atomic(parquet, lambda tmp: pq.write_table(table, tmp))
+    if csv is None:
+        return
+    columns = table.column_names
+    data = [table.column(c).to_pylist() for c in columns]
+
+    def cell(value: Any) -> str:
+        if value is None:
+            return ""
+        if isinstance(value, bool):
+            return "true" if value else "false"
+        if isinstance(value, float):
+            return "" if math.isnan(value) else repr(value)
+        if isinstance(value, str):
+            return '"' + value.replace('"', '""') + '"' if any(ch in value for ch in ',"\n\r') else value
+        return str(value)
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", encoding="utf-8", newline="") as handle:
+            handle.write(",".join(columns) + "\n")
+            for i in range(table.num_rows):
+                handle.write(",".join(cell(col[i]) for col in data) + "\n")
+
+    write_atomic(csv, write)
