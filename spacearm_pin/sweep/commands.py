@@ -164,9 +164,9 @@ class _Sample:
     def urdf(self) -> Path | None:
         """The sample's URDF: the spec's, or its text with the links' inertials changed."""
         original = self.job.options.get("urdf")
-        if not self.links:
-            if original is None or (self.job.urdf_text is not None and _has_text(original, self.job.urdf_text)):
-                return None if original is None else Path(original)
+        same = original is None or (self.job.urdf_text is not None and _has_text(original, self.job.urdf_text))
+        if not self.links and same:
+            return None if original is None else Path(original)
         from .links import with_link_parameters
 
         text = self.job.urdf_text or ""
