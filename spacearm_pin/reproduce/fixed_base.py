@@ -150,9 +150,18 @@ def fixed_base_check(robot, motions: dict[str, Any]) -> dict[str, Any]:
         "sweep": {"masses_kg": SWEEP_MASSES.tolist()},
         "smallest_mass_kg": {},
     }
+    from ..sweep.run import map_samples
+
     satellites = [satellite_of_mass(float(mass)) for mass in SWEEP_MASSES]
-    for name, (motion, duration, goal, _) in motions.items():
-        misses = np.array([inertial_miss(sat, motion, duration, goal)["miss_m"] for sat in satellites])
+    samples = [(name, k) for name in motions for k in range(len(satellites))]  # through the sweep engine, in process
+
+    def miss(sample: tuple[str, int]) -> float:
+        motion, duration, goal, _ = motions[sample[0]]
+        return inertial_miss(satellites[sample[1]], motion, duration, goal)["miss_m"]
+
+    found = dict(zip(samples, map_samples(miss, samples), strict=True))
+    for name in motions:
+        misses = np.array([found[name, k] for k in range(len(satellites))])
         out["sweep"][name] = misses.tolist()
         inside = misses <= CAPTURE_TOLERANCE
         smallest = None
