@@ -79,23 +79,25 @@ def test_a_worker_killed_mid_sweep_the_sweep_completes(tmp_path, capsys, monkeyp
 
     spec = _spec(tmp_path)
     serial = _in_process(tmp_path, spec, monkeypatch)
-    with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-    ) as cluster:
-        with Client(cluster) as client:
-            pids = list(client.run(os.getpid).values())
-            assert len(pids) == 2
-            killed: list[int] = []
-            out = tmp_path / "dask.parquet"
-            thread = _kill_when_parts_appear(out.with_name("dask.parquet.parts"), pids, 2, killed)
-            start = time.monotonic()
-            code = main(["sweep", str(spec), "--out", str(out), "--scheduler", cluster.scheduler_address, "--json"])
-            thread.join(5)
-            assert code == 0, capsys.readouterr().err
-            assert time.monotonic() - start < DEADLINE_S
-            assert killed == pids[:1]
-            with pytest.raises(ProcessLookupError):
-                os.kill(killed[0], 0)  # that worker is gone (its nanny starts another)
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        pids = list(client.run(os.getpid).values())
+        assert len(pids) == 2
+        killed: list[int] = []
+        out = tmp_path / "dask.parquet"
+        thread = _kill_when_parts_appear(out.with_name("dask.parquet.parts"), pids, 2, killed)
+        start = time.monotonic()
+        code = main(["sweep", str(spec), "--out", str(out), "--scheduler", cluster.scheduler_address, "--json"])
+        thread.join(5)
+        assert code == 0, capsys.readouterr().err
+        assert time.monotonic() - start < DEADLINE_S
+        assert killed == pids[:1]
+        with pytest.raises(ProcessLookupError):
+            os.kill(killed[0], 0)  # that worker is gone (its nanny starts another)
     rows = pq.read_table(out).to_pylist()
     assert [r["sample"] for r in rows] == list(range(12))
     assert _key(rows) == _key(serial)  # bit for bit the in-process rows, two workers and one of them killed
