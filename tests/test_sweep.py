@@ -221,7 +221,7 @@ def test_resume_after_an_interrupt_equals_an_uninterrupted_sweep(tmp_path, capsy
     capsys.readouterr()
     assert main(["sweep", str(spec), "--out", str(tmp_path / "part.parquet")]) == 130
     err = capsys.readouterr().err
-    assert "2 of 6 samples kept" in err and "--resume" in err
+    assert err.count("\n") == 1 and "interrupted by SIGINT; 2 of 6 samples kept" in err and "--resume" in err
     assert len(list((tmp_path / "part.parquet.parts").glob("chunk-*.parquet"))) == 2
     assert not (tmp_path / "part.parquet").exists()
     monkeypatch.setattr(results.PartStore, "write", original)

@@ -6,7 +6,8 @@ measured in the same run (best of ``--repeat`` runs for both sides).
 
 Usage: ``python tools/bench.py [--samples N] [--repeat R] [--only NAME ...]``; the sweep of
 ``verify`` over every robot of example-robot-data (minutes) runs only when named:
-``python tools/bench.py --only sweep [--sweep-samples 200]``.
+``python tools/bench.py --only sweep [--sweep-samples 200]``; ``spacearm sweep``'s scaling on Dask
+workers likewise: ``python tools/bench.py --only sweep-scaling [--scaling-samples 200]``.
 """
 
 from __future__ import annotations
@@ -360,16 +361,68 @@ def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:
     ]
 
 
+def bench_sweep_scaling(samples: int = 200) -> list[str]:
+    """``spacearm sweep`` throughput: the sec. 2.2 floating profile, in one process, on 1 and 2 Dask workers.
+
+    The sample is ``torques`` of the sec. 2.2 motion (the tool from the zero pose to (2.0, 0.8, 0.9) m
+    in 10 s, 100 Hz) with the satellite free, its mass drawn (lognormal around 2500 kg). Throughput
+    excludes the cluster's start-up: the workers import the toolkit before the clock starts.
+    """
+    import tempfile
+    from pathlib import Path
+
+    from spacearm_pin.cli.sweep import prepare
+    from spacearm_pin.model.robot import load_robot
+    from spacearm_pin.motion.profiles import motion_kinematics
+    from spacearm_pin.sweep.commands import run_chunk, run_sample
+    from spacearm_pin.sweep.engine import DaskCluster, chunk_samples, run_chunks
+
+    start = motion_kinematics(load_robot(with_visuals=False)).tool_position(np.zeros((1, 3)))[0]
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        x, y, z = (float(v) for v in start)
+        (folder / "sec22.csv").write_text(f"t,x,y,z\n0,{x!r},{y!r},{z!r}\n10,2.0,0.8,0.9\n")
+        (folder / "spec.toml").write_text(
+            f'command = "torques"\ndraws = {samples}\n[options]\nwaypoints = "sec22.csv"\nbase = "floating"\n'
+            '[parameters]\n"satellite.mass" = {lognormal = [2500, 0.5], seed = 1}\n'
+        )
+        _, _, job, items, _ = prepare(folder / "spec.toml")
+        indexed = list(enumerate(items))
+        run_sample(job, *indexed[0])  # imports and first use off the clock, as for the workers
+        t0 = time.perf_counter()
+        serial = [run_sample(job, i, s) for i, s in indexed]
+        alone = time.perf_counter() - t0
+        rates = {}
+        for workers in (1, 2):
+            rows: list = []
+            with DaskCluster(workers=workers) as cluster:
+                cluster.client.run(lambda: __import__("spacearm_pin.sweep.commands"))  # imports off the clock
+                run_chunks(cluster, run_chunk, job, [indexed[:workers]], rows.extend)  # and one sample each
+                rows.clear()
+                t0 = time.perf_counter()
+                run_chunks(cluster, run_chunk, job, chunk_samples(indexed, workers), rows.extend)
+                rates[workers] = samples / (time.perf_counter() - t0)
+            same = sorted(rows, key=lambda r: r["sample"]) == serial
+            assert same, "the Dask rows differ from the in-process ones"
+    base = samples / alone
+    return [
+        f"sweep {samples} samples sec. 2.2 floating profile: in process {base:.2f} samples/s ({alone / samples:.3f} s "
+        f"each); 1 Dask worker {rates[1]:.2f}/s ({rates[1] / base:.2f}x in process, target >= 0.9x); 2 workers "
+        f"{rates[2]:.2f}/s ({rates[2] / rates[1]:.2f}x 1 worker, target >= 1.7x); rows identical",
+    ]
+
+
 def main() -> None:
     """Run the benchmarks asked for and print one line per figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=300_000)
     parser.add_argument("--repeat", type=int, default=3)
-    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "sweep"]
+    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "sweep", "sweep-scaling"]
     parser.add_argument("--only", nargs="*", choices=names, help="benchmarks to run (sweep only when named)")
     parser.add_argument("--sweep-samples", type=int, default=200, help="random states per robot of the sweep")
+    parser.add_argument("--scaling-samples", type=int, default=200, help="samples of --only sweep-scaling")
     args = parser.parse_args()
-    only = set(args.only or [n for n in names if n != "sweep"])
+    only = set(args.only or [n for n in names if n not in ("sweep", "sweep-scaling")])
     process_seconds(["info"])  # writes the bytecode cache once: every measured start then reads it
     lines: list[str] = []
     if "verify" in only:
@@ -384,6 +437,8 @@ def main() -> None:
         lines += bench_floating(args.repeat)
     if "sweep" in only:
         lines += bench_sweep(args.sweep_samples)
+    if "sweep-scaling" in only:
+        lines += bench_sweep_scaling(args.scaling_samples)
     print("\n".join(lines))
 
 

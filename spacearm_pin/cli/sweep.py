@@ -114,19 +114,18 @@ def _job_options(spec, args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     return o, robot
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    """``spacearm sweep``: run the spec's samples, write the table, print the summary."""
-    from .. import progress
+def prepare(spec_path: str | Path):
+    """Read and check a spec, as the command checks its options: ``(spec, options, job, samples, urdf_text)``.
+
+    Raises:
+        SweepSpecError, UsageError and the command's input errors: before any work.
+    """
     from ..model.arm import is_paper_arm
     from ..sweep.commands import OUTPUTS, SweepJob
     from ..sweep.draws import sample_values
-    from ..sweep.results import PartStore, fingerprint, write_results
     from ..sweep.spec import read_spec
-    from .common import check_outputs
 
-    if args.scheduler is not None and args.workers is not None:
-        raise UsageError("--scheduler and --workers: the scheduler's cluster has its own workers; give one of them")
-    spec = read_spec(args.spec)
+    spec = read_spec(spec_path)
     options = _spec_options(spec)
     parsed = _parse(spec, options)
     job_options, robot = _job_options(spec, parsed)
@@ -151,6 +150,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
               for p in spec.parameters),
         spec.outputs or OUTPUTS[spec.command], robot.model.nv, urdf_text, files, is_paper_arm(robot),
     )  # fmt: skip
+    return spec, options, job, samples, urdf_text
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``spacearm sweep``: run the spec's samples, write the table, print the summary."""
+    from .. import progress
+    from ..exceptions import SpacearmError
+    from ..sweep.results import PartStore, fingerprint, write_results
+    from .common import check_outputs
+
+    if args.scheduler is not None and args.workers is not None:
+        raise UsageError("--scheduler and --workers: the scheduler's cluster has its own workers; give one of them")
+    spec, options, job, samples, urdf_text = prepare(args.spec)
+    urdf = job.options["urdf"]
+    job_options = job.options
     out = Path(args.out) if args.out else Path(spec.path.stem + ".parquet")
     if out.suffix != ".parquet":
         raise UsageError(f"--out {args.out!r}: expected a .parquet file (its .csv twin is written beside it)")
@@ -170,14 +184,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             from ..sweep.run import run_sweep
 
             run_sweep(job, samples, store, done, executor, spec.chunk)
-    except BaseException as exc:
-        from ..exceptions import SpacearmError
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the finished chunks stay, for --resume
+        from ..interrupts import forget_interrupts, interrupt_signal, signal_name
 
-        if isinstance(exc, KeyboardInterrupt | SpacearmError):
-            kept = len(store.read())
-            print(f"spacearm: sweep: {kept} of {len(samples)} samples kept in {store.folder}; run the same command "
-                  "with --resume to compute only the missing ones", file=sys.stderr, flush=True)  # fmt: skip
-        raise
+        signum = interrupt_signal(exc)
+        forget_interrupts()
+        print(f"spacearm: interrupted by {signal_name(signum)}; {_kept(store, samples)}", file=sys.stderr, flush=True)
+        return 128 + signum
+    except SpacearmError as exc:  # the cluster failed: say what is kept
+        from ..sweep.engine import SweepRuntimeError
+
+        raise SweepRuntimeError(f"{exc}; {_kept(store, samples)}") from None
     table = store.read()
     if table.num_rows != len(samples):
         from ..sweep.engine import SweepRuntimeError
@@ -206,6 +223,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     summary = {"command": spec.command, "results": str(out), "csv": str(csv), **summary}
     print(json.dumps(summary, indent=2) if args.json else format_summary(summary, f"{out} and {csv}"))
     return 0
+
+
+def _kept(store, samples: list) -> str:
+    """What an interrupted sweep leaves, and how to go on."""
+    kept = store.read().num_rows
+    return (f"{kept} of {len(samples)} samples kept in {store.folder}: run the same command with --resume to "
+            "compute only the missing ones")  # fmt: skip
 
 
 def _value(parameter, params: dict[str, Any]) -> Any:
