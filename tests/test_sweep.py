@@ -116,8 +116,11 @@ gravity = {values = [[0, 0, 0], [0, 0, -1.62]]}
 "link.link3.mass_scale" = {values = [1.0, 1.2]}
 """, "sim.toml")  # fmt: skip
     out = tmp_path / "sim.parquet"
-    _json(capsys, ["sweep", str(sim), "--out", str(out), "--json"])
+    summary = _json(capsys, ["sweep", str(sim), "--out", str(out), "--json"])
     rows = _rows(out)
+    worst = rows[summary["worst"]["sample"]]  # the largest final q1, rerun as the summary says
+    rerun = _json(capsys, [*summary["worst"]["command"].split()[1:], "--json"])
+    assert rerun["q_final_rad"] == [worst[f"final_q_j{k}"] for k in (1, 2, 3)]
     assert len(rows) == 4
     for r in rows[0::2]:  # scale 1.0: the URDF as it is
         g = f"{r['gravity_x']!r},{r['gravity_y']!r},{r['gravity_z']!r}"
@@ -128,6 +131,20 @@ gravity = {values = [[0, 0, 0], [0, 0, -1.62]]}
     assert rows[1]["final_q_j3"] != rows[0]["final_q_j3"]
     worst_urdf = tmp_path / "sim.worst.urdf"
     assert worst_urdf.exists()
+    plan = _write(tmp_path, """
+command = "plan"
+[options]
+method = "smooth"
+start = [2.0, 0.5, 1.0]
+goal = [1.8, -0.4, 1.2]
+[parameters]
+speed = {linspace = [0.1, 0.3, 3]}
+""", "plan.toml")  # fmt: skip
+    _json(capsys, ["sweep", str(plan), "--out", str(tmp_path / "plan.parquet"), "--json"])
+    for r in _rows(tmp_path / "plan.parquet"):
+        ref = _json(capsys, ["plan", "--method", "smooth", "--start", "2.0,0.5,1.0", "--goal", "1.8,-0.4,1.2",
+                             "--speed", repr(r["speed"]), "--json"])  # fmt: skip
+        assert (r["points"], r["miss"], r["duration"]) == (ref["count"], ref["final_error"], ref["times_s"][-1])
     ver = _write(tmp_path, """
 command = "verify"
 [options]
@@ -246,7 +263,7 @@ rate = {values = [10, 1e12]}
     summary = _json(capsys, ["sweep", str(spec), "--out", str(tmp_path / "r.parquet"), "--json"])
     ok, bad = _rows(tmp_path / "r.parquet")
     assert ok["error"] is None and math.isfinite(ok["peak_torque_j1"])
-    assert "MAX_PROFILE_ROWS" in bad["error"] and math.isnan(bad["peak_torque_j1"]) and bad["within_limits"] is None
+    assert "MAX_PROFILE_ROWS" in bad["error"] and bad["peak_torque_j1"] is None and bad["within_limits"] is None
     assert summary["failed"] == 1 and summary["first_errors"][0]["sample"] == 1
 
 

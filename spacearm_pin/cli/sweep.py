@@ -200,11 +200,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         from ..sweep.engine import SweepRuntimeError
 
         raise SweepRuntimeError(f"{table.num_rows} of {len(samples)} samples came back; run again with --resume")
-    from ..atomic import at_once
-
-    with at_once():
-        write_results(table, out, csv)
-    store.remove()
     from ..sweep.summary import format_summary, plot_sweep, summarize
 
     def rerun(params: dict[str, Any]) -> str:
@@ -220,6 +215,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         write_text_atomic(worst_urdf, with_link_parameters(urdf_text, changes))
     if args.plot:
         plot_sweep(table, job.parameter_columns, job.output_columns, args.plot)
+    from ..atomic import at_once
+
+    with at_once():  # the table last: a failure before it leaves the parts, which --resume joins
+        write_results(table, out, csv)
+    store.remove()
     summary = {"command": spec.command, "results": str(out), "csv": str(csv), **summary}
     print(json.dumps(summary, indent=2) if args.json else format_summary(summary, f"{out} and {csv}"))
     return 0

@@ -3,7 +3,7 @@
 :func:`run_sample` computes what ``spacearm torques|simulate|plan|verify`` computes for the
 sample's parameters (the same functions, called the same way, with one Pinocchio thread) and
 keeps the outputs asked for. A sample whose input the command refuses, or whose computation
-fails (the integrator gives up), is a row with its ``error`` (and NaN outputs), not a crash.
+fails (the integrator gives up), is a row with its ``error`` (and no outputs), not a crash.
 
 Outputs (columns; ``_jK`` one per joint, margins ``1 - value / limit``, negative past the limit):
 
@@ -28,6 +28,7 @@ it is refused with that explanation; no value is made up.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
 import warnings
@@ -116,7 +117,7 @@ def run_chunk(job: SweepJob, chunk: list[tuple[int, dict[str, float]]]) -> list[
 
 
 def run_sample(job: SweepJob, index: int, sample: dict[str, float]) -> dict[str, Any]:
-    """One row: the sample's parameters, its outputs (NaN/None after an error), ``error``, ``warning``."""
+    """One row: the sample's parameters, its outputs (``None`` where none, as after an error), error, warning."""
     from ..finite import quiet_floating_point
     from ..text import one_line
 
@@ -132,9 +133,9 @@ def run_sample(job: SweepJob, index: int, sample: dict[str, float]) -> dict[str,
         except Exception as exc:  # a refused input or a failed computation: the row says which
             error = f"{type(exc).__name__}: {one_line(str(exc))}"
             values = {}
-    for column in job.output_columns:
+    for column in job.output_columns:  # none (Parquet null, CSV empty, JSON null) where there is no value
         value = values.get(column)
-        row[column] = value if value is not None or column in BOOLEAN else float("nan")
+        row[column] = None if value is None or (isinstance(value, float) and not math.isfinite(value)) else value
     row["error"] = error
     messages = list(dict.fromkeys(one_line(str(w.message)) for w in caught))
     row["warning"] = "; ".join(messages) if messages else None

@@ -19,8 +19,10 @@ from .commands import BOOLEAN
 
 #: Percentiles of each output in the summary.
 PERCENTILES = (5, 25, 50, 75, 95)
-#: Outputs drawn by ``--plot`` (histograms), at most.
-MAX_PLOTTED = 8
+#: Output panels drawn by ``--plot`` (histograms), at most.
+MAX_PLOTTED = 9
+#: Swept parameters the smallest margin is drawn against, at most.
+MAX_AGAINST = 3
 
 
 def _numbers(values: Sequence[Any]) -> np.ndarray:
@@ -139,7 +141,12 @@ def format_summary(summary: dict[str, Any], out: str) -> str:
 
 
 def plot_sweep(table, parameter_columns: Sequence[str], output_columns: Sequence[str], path: str | Path) -> Path:
-    """The distribution of each output (histograms) and each margin against the first swept parameter."""
+    """The outputs' distributions and the smallest margin of each sample against each swept parameter.
+
+    Panels: the per-joint outputs of one kind overlaid (one histogram per joint), each other number
+    output, then (when there are margins) each sample's smallest margin against up to
+    :data:`MAX_AGAINST` swept parameters, the limit at zero.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -147,35 +154,51 @@ def plot_sweep(table, parameter_columns: Sequence[str], output_columns: Sequence
 
     from ..atomic import write_atomic
 
-    numeric = [c for c in output_columns if c not in BOOLEAN][:MAX_PLOTTED]
+    numeric = [c for c in output_columns if c not in BOOLEAN]
+    groups: dict[str, list[str]] = {}
+    for column in numeric:  # peak_torque_j1.. together
+        head, _, tail = column.rpartition("_j")
+        groups.setdefault(head if head and tail.isdigit() else column, []).append(column)
     margins = [c for c in numeric if "margin" in c]
-    against = parameter_columns[0] if parameter_columns else "sample"
-    panels = len(numeric) + (1 if margins else 0)
+    against = list(parameter_columns[:MAX_AGAINST]) if margins else []
+    names = list(groups)[:MAX_PLOTTED]
+    panels = len(names) + len(against)
     cols = min(3, max(1, panels))
     rows = max(1, -(-panels // cols))
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
     flat = list(axes.ravel())
-    for ax, column in zip(flat, numeric, strict=False):
-        x = _numbers(table.column(column).to_pylist())
-        x = x[np.isfinite(x)]
-        if x.size:
-            ax.hist(x, bins=min(40, max(5, int(np.sqrt(x.size)))), color="#4477aa")
-        if "margin" in column:
-            ax.axvline(0.0, color="#cc3311", lw=1.2, label="limit")
-        ax.set_title(column, fontsize=9)
+    for ax, name in zip(flat, names, strict=False):
+        for column in groups[name]:
+            x = _numbers(table.column(column).to_pylist())
+            x = x[np.isfinite(x)]
+            label = column if len(groups[name]) > 1 else None
+            if not x.size:
+                continue
+            if np.ptp(x) <= 1e-9 * max(1e-300, float(np.max(np.abs(x)))):  # all equal: a line at the value
+                ax.axvline(float(x[0]), lw=2, label=label, color=None if label else "#4477aa")
+            else:
+                ax.hist(x, bins=min(40, max(5, int(np.sqrt(x.size)))), histtype="step" if label else "bar",
+                        label=label, color=None if label else "#4477aa")  # fmt: skip
+        if "margin" in name:
+            ax.axvline(0.0, color="#cc3311", lw=1.2, ls="--")
+        ax.set_title(name, fontsize=9)
         ax.set_ylabel("samples")
-    if margins:
-        ax = flat[len(numeric)]
-        p = _numbers(table.column(against).to_pylist())
-        for column in margins:
-            ax.plot(p, _numbers(table.column(column).to_pylist()), ".", ms=4, label=column)
-        ax.axhline(0.0, color="#cc3311", lw=1.2)
-        ax.set_xlabel(against)
-        ax.set_ylabel("margin (1 - value / limit)")
+        if len(groups[name]) > 1:
+            ax.legend(fontsize=7)
+    smallest = np.nanmin(
+        np.vstack([np.where(np.isfinite(m := _numbers(table.column(c).to_pylist())), m, np.inf) for c in margins])
+        if margins else np.full((1, table.num_rows), np.inf), axis=0,
+    )  # fmt: skip
+    for ax, parameter in zip(flat[len(names) :], against, strict=False):
+        p = _numbers(table.column(parameter).to_pylist())
+        shown = np.isfinite(smallest)
+        ax.plot(p[shown], smallest[shown], ".", ms=4, color="#4477aa")
+        ax.axhline(0.0, color="#cc3311", lw=1.2, ls="--")
+        ax.set_xlabel(parameter)
+        ax.set_ylabel("smallest margin (1 - value / limit)")
         if np.all(p[np.isfinite(p)] > 0) and np.nanmax(p) > 20 * np.nanmin(p):
             ax.set_xscale("log")
-        ax.legend(fontsize=7)
-        ax.set_title("margins against " + against, fontsize=9)
+        ax.set_title(f"smallest margin against {parameter}", fontsize=9)
     for ax in flat[panels:]:
         ax.axis("off")
     fig.tight_layout()
