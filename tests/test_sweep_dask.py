@@ -150,3 +150,53 @@ def test_the_scheduler_gone_then_resumed_on_another_cluster(tmp_path, capsys, mo
         m.setattr(cli_sweep, "_executor", lambda args, todo: DaskCluster(workers=1))
         assert main(["sweep", str(spec), "--out", str(out), "--resume", "--json"]) == 0
     assert _key(pq.read_table(out).to_pylist()) == _key(serial)
+
+
+def test_a_scheduler_nobody_runs_is_one_error_line_and_leaves_nothing(tmp_path, capsys, monkeypatch):
+    import socket
+
+    from spacearm_pin.sweep import engine
+
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
+    with socket.socket() as probe:  # a free port on 127.0.0.1, closed again: nobody listens there
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    spec = _spec(tmp_path)
+    out = tmp_path / "r.parquet"
+    assert main(["sweep", str(spec), "--out", str(out), "--scheduler", f"tcp://127.0.0.1:{port}"]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot reach the Dask scheduler" in err and "nothing kept" in err, err
+    assert main(["sweep", str(spec), "--out", str(out), "--scheduler", "127.0.0.1:8786"]) == 2
+    assert "expected a Dask scheduler's address, tcp://HOST:PORT" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml", "wp.csv"]
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_a_local_cluster_sweep_and_resume_finishes_it(tmp_path, monkeypatch):
+    """The command in its own process on a local cluster of 2 workers; SIGINT once 2 chunks are written."""
+    spec = _spec(tmp_path)
+    serial = _in_process(tmp_path, spec, monkeypatch)
+    out = tmp_path / "r.parquet"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "spacearm_pin", "sweep", str(spec), "--out", str(out), "--workers", "2"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        end = time.monotonic() + DEADLINE_S
+        parts = out.with_name("r.parquet.parts")
+        while time.monotonic() < end and not (parts.exists() and len(list(parts.glob("chunk-*.parquet"))) >= 2):
+            time.sleep(0.05)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait(10)
+    assert process.returncode == 130, err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("spacearm: interrupted by SIGINT; ") and "--resume" in last, err
+    assert not out.exists()
+    with monkeypatch.context() as m:
+        m.setattr(cli_sweep, "_executor", lambda args, todo: InProcess())
+        assert main(["sweep", str(spec), "--out", str(out), "--resume", "--json"]) == 0
+    assert _key(pq.read_table(out).to_pylist()) == _key(serial)

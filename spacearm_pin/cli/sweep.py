@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shlex
 import sys
 from pathlib import Path
@@ -173,6 +174,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     inputs = [spec.path, urdf, job_options.get("waypoints")]
     check_outputs({"--out": str(out), "--out (CSV)": str(csv), "--plot": args.plot,
                    "--out (worst URDF)": None if worst_urdf is None else str(worst_urdf)}, inputs=inputs)  # fmt: skip
+    _check_scheduler(args)
     key = fingerprint({"job": job.__dict__, "samples": samples})
     store = PartStore(out, job.columns, key)
     done = store.open(args.resume)
@@ -189,12 +191,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
         signum = interrupt_signal(exc)
         forget_interrupts()
-        print(f"spacearm: interrupted by {signal_name(signum)}; {_kept(store, samples)}", file=sys.stderr, flush=True)
+        print(
+            f"spacearm: interrupted by {signal_name(signum)}; {_kept(store, samples, args.resume)}",
+            file=sys.stderr,
+            flush=True,
+        )
         return 128 + signum
     except SpacearmError as exc:  # the cluster failed: say what is kept
         from ..sweep.engine import SweepRuntimeError
 
-        raise SweepRuntimeError(f"{exc}; {_kept(store, samples)}") from None
+        raise SweepRuntimeError(f"{exc}; {_kept(store, samples, args.resume)}") from None
     table = store.read()
     if table.num_rows != len(samples):
         from ..sweep.engine import SweepRuntimeError
@@ -225,9 +231,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _kept(store, samples: list) -> str:
-    """What an interrupted sweep leaves, and how to go on."""
+def _kept(store, samples: list, resumed: bool) -> str:
+    """What an interrupted sweep leaves, and how to go on (a parts folder of ours with no part is removed)."""
     kept = store.read().num_rows
+    if kept == 0 and not resumed:
+        store.remove()
+        return "no sample had finished: nothing kept"
     return (f"{kept} of {len(samples)} samples kept in {store.folder}: run the same command with --resume to "
             "compute only the missing ones")  # fmt: skip
 
@@ -246,6 +255,12 @@ def _rerun(spec, options: dict[str, Any], params: dict[str, Any], worst_urdf: Pa
         else:
             chosen[PARAMETER_OPTIONS[p.name]] = _value(p, params)
     return shlex.join(["spacearm", spec.command, *_argv(spec.command, chosen)])
+
+
+def _check_scheduler(args: argparse.Namespace) -> None:
+    """Refuse a ``--scheduler`` that is not a Dask address, before any work."""
+    if args.scheduler is not None and not re.fullmatch(r"(tcp|tls)://[^\s/]+:[0-9]{1,5}", args.scheduler):
+        raise UsageError(f"--scheduler {args.scheduler!r}: expected a Dask scheduler's address, tcp://HOST:PORT")
 
 
 def _executor(args: argparse.Namespace, todo: int):
