@@ -115,6 +115,9 @@ class DaskCluster:
         except ValueError as exc:  # get_versions(check=True): mismatched packages
             self.__exit__()
             raise SweepRuntimeError(f"the Dask cluster's versions do not match this machine's: {exc}") from None
+        except RuntimeError as exc:  # a local worker process that does not start
+            self.__exit__()
+            raise SweepRuntimeError(f"cannot start a local Dask cluster of {self.workers} worker(s): {exc}") from None
         return self
 
     def __exit__(self, *exc: Any) -> None:
