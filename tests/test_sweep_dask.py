@@ -172,8 +172,9 @@ def test_a_scheduler_nobody_runs_is_one_error_line_and_leaves_nothing(tmp_path, 
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_a_local_cluster_sweep_and_resume_finishes_it(tmp_path, monkeypatch):
-    """The command in its own process on a local cluster of 2 workers; SIGINT once 2 chunks are written."""
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGKILL])
+def test_ctrl_c_or_a_kill_stops_a_local_cluster_sweep_and_resume_finishes_it(tmp_path, monkeypatch, signum):
+    """The command in its own process on a local cluster of 2 workers; a signal once 2 chunks are written."""
     spec = _spec(tmp_path)
     serial = _in_process(tmp_path, spec, monkeypatch)
     out = tmp_path / "r.parquet"
@@ -186,16 +187,19 @@ def test_ctrl_c_stops_a_local_cluster_sweep_and_resume_finishes_it(tmp_path, mon
         parts = out.with_name("r.parquet.parts")
         while time.monotonic() < end and not (parts.exists() and len(list(parts.glob("chunk-*.parquet"))) >= 2):
             time.sleep(0.05)
-        process.send_signal(signal.SIGINT)
+        process.send_signal(signum)
         _, err = process.communicate(timeout=60)
     finally:
         if process.poll() is None:
             process.kill()
             process.wait(10)
-    assert process.returncode == 130, err
-    last = err.strip().splitlines()[-1]
-    assert last.startswith("spacearm: interrupted by SIGINT; ") and "--resume" in last, err
-    assert not out.exists()
+    if signum == signal.SIGINT:
+        assert process.returncode == 130, err
+        last = err.strip().splitlines()[-1]
+        assert last.startswith("spacearm: interrupted by SIGINT; ") and "--resume" in last, err
+    else:
+        assert process.returncode == -signal.SIGKILL
+    assert not out.exists() and len(list(out.with_name("r.parquet.parts").glob("chunk-*.parquet"))) >= 2
     with monkeypatch.context() as m:
         m.setattr(cli_sweep, "_executor", lambda args, todo: InProcess())
         assert main(["sweep", str(spec), "--out", str(out), "--resume", "--json"]) == 0
