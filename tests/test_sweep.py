@@ -52,7 +52,10 @@ def _same(a: list[dict], b: list[dict]) -> bool:
 def _json(capsys, argv: list[str]) -> dict:
     capsys.readouterr()
     assert main(argv) == 0
-    return json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    if argv[0] == "sweep":
+        assert captured.err == ""  # no progress with --json (nor off a terminal)
+    return json.loads(captured.out)
 
 
 FLOATING_SPEC = """
@@ -331,3 +334,16 @@ def test_reproduction_mass_sweep_runs_through_the_engine_bit_for_bit(monkeypatch
         loop = [fixed_base.inertial_miss(fixed_base.satellite_of_mass(m), motion, duration, goal)["miss_m"]
                 for m in (300.0, 30000.0)]  # fmt: skip
         assert found["sweep"][name] == loop
+
+
+def test_the_readme_example_spec_is_valid(tmp_path):
+    from spacearm_pin.cli.sweep import prepare
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    text = readme.split("## Sweeps", 1)[1].split("```toml", 1)[1].split("```", 1)[0]
+    (tmp_path / "waypoints.csv").write_text(WAYPOINTS)
+    (tmp_path / "capture.toml").write_text(text)
+    spec, _, job, samples, _ = prepare(tmp_path / "capture.toml")
+    assert spec.command == "torques" and len(samples) == 8 * 500
+    assert job.output_columns[:3] == ["peak_torque_j1", "peak_torque_j2", "peak_torque_j3"]
+    assert [s["satellite.mass"] for s in samples[::500]] == np.linspace(2500, 1800, 8).tolist()
