@@ -3,10 +3,12 @@
 A sweep runs one command (``torques``, ``simulate``, ``plan``, ``verify``) on many samples of
 its uncertain parameters and keeps a row of figures per sample:
 
-* :mod:`.spec`: the TOML spec, checked before any work (:class:`~.spec.SweepSpecError`);
+* :mod:`.spec`: the TOML spec, checked before any work (:class:`~.spec.SweepSpecError`), and
+  :mod:`.parameters`: what can be swept;
 * :mod:`.draws`: the samples, grids and seeded draws (physically consistent, or refused);
 * :mod:`.links`: a link's mass, CoM or inertia changed in the URDF's text;
-* :mod:`.commands`: one sample through the library functions behind the command;
+* :mod:`.commands`: the outputs, the job and one sample's row; :mod:`.runners`: the library
+  functions behind each command;
 * :mod:`.engine`: chunks of samples run in process or on Dask (``dask.distributed``);
 * :mod:`.results`: part files written as chunks finish, resumed, joined into Parquet and CSV;
 * :mod:`.summary`: percentiles, shares past the limits, the worst sample, the plot.
