@@ -347,3 +347,20 @@ def test_the_readme_example_spec_is_valid(tmp_path):
     assert spec.command == "torques" and len(samples) == 8 * 500
     assert job.output_columns[:3] == ["peak_torque_j1", "peak_torque_j2", "peak_torque_j3"]
     assert [s["satellite.mass"] for s in samples[::500]] == np.linspace(2500, 1800, 8).tolist()
+
+
+def test_the_local_cluster_never_has_more_workers_than_cores_unless_asked():
+    import argparse
+
+    from spacearm_pin.sweep.engine import chunk_samples, cpu_count
+
+    def workers(todo: int, asked: int | None = None) -> int:
+        args = argparse.Namespace(scheduler=None, workers=asked)
+        return cli_sweep._executor(args, todo).workers  # not entered: no cluster started
+
+    assert workers(10_000) == cpu_count()
+    assert workers(1) == 1  # no idle worker for a one-sample sweep
+    assert workers(10_000, asked=3 * cpu_count()) == 3 * cpu_count()
+    chunks = chunk_samples(list(range(1000)), 2)
+    assert [len(c) for c in chunks[:2]] == [63, 63] and sum(map(len, chunks)) == 1000  # 8 chunks per worker
+    assert max(map(len, chunk_samples(list(range(100_000)), 2))) == 64
