@@ -84,11 +84,12 @@ def _job_options(spec, args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
         timed = waypoints.times is not None
         if timed and (args.speed is not None or any(p.name == "speed" for p in spec.parameters)):
             raise UsageError(
-                f"{spec.path}: speed times waypoints without times, and {waypoints.path.name} has a t column"
+                f"speed times waypoints without times, and {waypoints.path.name} has a t column: leave speed out"
             )
         if args.elbow is not None and waypoints.kind == "q":
-            raise UsageError(f"{spec.path}: elbow chooses the IK branch of x,y,z waypoints; {waypoints.path.name} "
-                             "gives joint angles")  # fmt: skip
+            raise UsageError(
+                f"elbow chooses the IK branch of x,y,z waypoints; {waypoints.path.name} gives joint angles"
+            )
         o.update(
             {k: getattr(args, k) for k in ("waypoints", "frame", "path", "elbow", "payload", "track", "rate", "speed")}
         )
@@ -110,6 +111,16 @@ def _job_options(spec, args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
         checks = args.checks if args.checks is not None else frozenset({"joints", "diagnosis", "structure", "energy"})
         if args.no_structure:
             checks = checks - {"structure", "energy"}
+        from ..verify.builtin import BUILTIN_MODELS
+        from ..verify.limits import check_samples
+        from ..verify.loader import model_from_spec
+
+        check_samples(args.samples, nv)
+        gravity_swept = any(p.name == "gravity" for p in spec.parameters)
+        if args.model in ("paper", "closed-form") and (gravity_swept or any(o["gravity"] or ())):
+            raise UsageError(f"model {args.model} with gravity: {args.model} models the paper's arm in micro-gravity")
+        if args.model not in BUILTIN_MODELS:
+            model_from_spec(args.model, nv, BUILTIN_MODELS)  # the file and its function exist, once, before the work
         o.update({k: getattr(args, k) for k in ("model", "samples", "seed", "rtol", "atol")})
         o["checks"] = sorted(checks)
     return o, robot
@@ -129,7 +140,10 @@ def prepare(spec_path: str | Path):
     spec = read_spec(spec_path)
     options = _spec_options(spec)
     parsed = _parse(spec, options)
-    job_options, robot = _job_options(spec, parsed)
+    try:
+        job_options, robot = _job_options(spec, parsed)
+    except UsageError as exc:
+        raise UsageError(f"{spec.path}: options: {exc}") from None
     urdf = job_options["urdf"]
     from ..model.urdf_file import default_urdf_path
 
