@@ -29,6 +29,8 @@ from ..exceptions import SpacearmRuntimeError
 CHUNKS_PER_WORKER = 8
 #: Most samples of a default chunk.
 MAX_DEFAULT_CHUNK = 64
+#: Distributions whose versions must match on the client, the scheduler and every worker (besides Dask's own list).
+CHECKED_PACKAGES = ("spacearm-pin", "pin", "example-robot-data", "scipy", "pyarrow")
 #: Seconds to wait for a scheduler to answer.
 CONNECT_TIMEOUT_S = 20.0
 
@@ -105,7 +107,8 @@ class DaskCluster:
                 self.client = Client(self.cluster)
             else:
                 self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S)
-                self.client.get_versions(check=True)  # the workers' Python and packages must be the client's
+                # the workers' Python, Dask's packages and ours must be the client's
+                self.client.get_versions(check=True, packages=list(CHECKED_PACKAGES))
                 self.workers = max(
                     1, sum(w.get("nthreads", 1) for w in self.client.scheduler_info()["workers"].values())
                 )
