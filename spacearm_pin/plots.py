@@ -43,6 +43,8 @@ def plot_joint_motion(
     marks: np.ndarray | None = None,
     tip_speed: np.ndarray | None = None,
     power: np.ndarray | None = None,
+    joint_names: list[str] | None = None,
+    satellite: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Path:
     """Angles, velocities (and torques, tip speed, power) against time, one curve per joint.
 
@@ -61,6 +63,11 @@ def plot_joint_motion(
         marks: times [s] to mark with vertical lines (the waypoints), shape (K,).
         tip_speed: the followed frame's speed [m/s], shape (N,): its own panel.
         power: sum of absolute joint powers [W], shape (N,): its own panel.
+        joint_names: the legend's names of the joints (the URDF's), shape (n,); default
+            ``joint 1..n``.
+        satellite: with the satellite free, its rotation angle [rad] from its start attitude
+            and its displacement [m] from its start position, each shape (N,): a last panel
+            (rotation in degrees on the left axis, displacement in mm on the right).
 
     Returns:
         The path written.
@@ -80,34 +87,56 @@ def plot_joint_motion(
     if tau is not None:
         series.append((tau, f"torque [{torque_unit}]", "effort"))
     if tip_speed is not None:
-        series.append((np.asarray(tip_speed)[:, None], "tip speed [m/s]", "tip_speed"))
+        speed_label = "tip speed, inertial [m/s]" if satellite is not None else "tip speed [m/s]"
+        series.append((np.asarray(tip_speed)[:, None], speed_label, "tip_speed"))
     if power is not None:
         series.append((np.asarray(power)[:, None], "power [W]", "power"))
-    fig, axes = plt.subplots(len(series), 1, figsize=(7, 2.2 * len(series)), sharex=True)
+    names = list(joint_names) if joint_names is not None else [f"joint {j + 1}" for j in range(n)]
+    panels = len(series) + (satellite is not None)
+    fig, axes = plt.subplots(panels, 1, figsize=(7, 2.2 * panels), sharex=True)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, (values, label, kind) in zip(np.atleast_1d(axes), series, strict=True):
+    for ax, (values, label, kind) in zip(np.atleast_1d(axes), series, strict=False):
         extent = float(np.max(np.abs(values))) if values.size else 0.0
         hidden = False
         for j in range(values.shape[1]):
             colour = colours[j % len(colours)] if values.shape[1] > 1 else "k"
-            ax.plot(t, values[:, j], color=colour, label=f"joint {j + 1}" if values.shape[1] > 1 else None)
+            ax.plot(t, values[:, j], color=colour, label=names[j] if values.shape[1] > 1 else None)
             for bound in _limit_lines(limits, kind, j):
                 if abs(bound) > LIMIT_VIEW_FACTOR * extent:  # far off the curves: it would flatten them
                     hidden = True
                     continue
                 ax.axhline(bound, color=colour, linestyle="--", linewidth=0.8, alpha=0.7)
-        if hidden:
-            label += f"\n(limits > {LIMIT_VIEW_FACTOR:g}x the peak not drawn)"
+        if hidden:  # inside the panel, top right: a second line of the y label would run into the next panel
+            ax.text(0.99, 0.96, f"limits > {LIMIT_VIEW_FACTOR:g}x the peak not drawn", transform=ax.transAxes,
+                    ha="right", va="top", fontsize=7, color="grey")  # fmt: skip
         for mark in [] if marks is None else marks:
             ax.axvline(mark, color="grey", linestyle=":", linewidth=0.8)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
+    if satellite is not None:
+        _satellite_panel(np.atleast_1d(axes)[-1], t, satellite, marks)
     first = np.atleast_1d(axes)[0]
     if n > 1:
         first.legend(loc="best", fontsize=8)
-    first.set_title(title + ("" if not limits else "  (dashed: limits; dotted: waypoints)"))
+    first.set_title(title + ("" if not limits else "\n(dashed: limits; dotted: waypoints)"), fontsize=10)
     np.atleast_1d(axes)[-1].set_xlabel("t [s]")
     return _save(fig, path)
+
+
+def _satellite_panel(ax: Any, t: np.ndarray, satellite: tuple[np.ndarray, np.ndarray], marks: Any) -> None:
+    """The satellite's rotation angle [deg] (left axis) and displacement [mm] (right axis) against time."""
+    angle, displacement = (np.asarray(x, dtype=float) for x in satellite)
+    ax.plot(t, np.degrees(angle), color="k", label="rotation")
+    ax.set_ylabel("satellite rotation [deg]")
+    ax.grid(alpha=0.3)
+    right = ax.twinx()
+    right.plot(t, displacement * 1e3, color="tab:brown", linestyle="-.", label="displacement")
+    right.set_ylabel("displacement [mm]", color="tab:brown")
+    right.tick_params(axis="y", colors="tab:brown")
+    for mark in [] if marks is None else marks:
+        ax.axvline(mark, color="grey", linestyle=":", linewidth=0.8)
+    lines = ax.get_lines()[:1] + right.get_lines()[:1]
+    ax.legend(lines, [line.get_label() for line in lines], loc="upper left", fontsize=8)
 
 
 def _limit_lines(limits: dict[str, Any], kind: str | None, joint: int) -> list[float]:

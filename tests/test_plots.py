@@ -38,7 +38,33 @@ def test_profile_figure_has_units_limit_lines_and_waypoint_marks(tmp_path, monke
     assert horizontal(axes[0]) == [-1.0, 0.0, 1.0, 1.0]  # both joints' ranges
     assert horizontal(axes[1]) == [-1.5, 1.5]  # joint 2 has no velocity limit
     assert horizontal(axes[2]) == [-3.0, 3.0]  # 1e6 N m is off scale: left out, and said
-    assert "not drawn" in labels[2]
+    notes = [text for text in axes[2].texts if "not drawn" in text.get_text()]  # said inside the panel
+    assert len(notes) == 1 and "not drawn" not in labels[2] and notes[0].get_transform() == axes[2].transAxes
+    x, y = notes[0].get_position()
+    assert 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0  # in the panel's own box: it cannot run into the next panel
+    assert [text.get_text() for text in axes[0].get_legend().get_texts()] == ["joint 1", "joint 2"]
     assert horizontal(axes[3]) == [0.3] and horizontal(axes[4]) == []
     vertical = [line for line in axes[0].lines if line.get_linestyle() == ":"]
     assert len(vertical) == 3
+
+
+def test_legends_use_the_joint_names_and_the_satellite_gets_its_panel(tmp_path, monkeypatch):
+    captured = {}
+
+    def keep(fig, path):
+        captured["fig"] = fig
+        return path
+
+    monkeypatch.setattr(plots, "_save", keep)
+    t = np.linspace(0.0, 2.0, 50)
+    q = np.column_stack([np.sin(t), 0.5 * t])
+    angle, shift = 0.01 * t**2, 0.002 * t
+    plots.plot_joint_motion(
+        t, q, q, tmp_path / "p.png", "test", joint_names=["shoulder", "elbow"], satellite=(angle, shift)
+    )
+    axes = captured["fig"].axes
+    assert [text.get_text() for text in axes[0].get_legend().get_texts()] == ["shoulder", "elbow"]
+    rotation, displacement = axes[2], axes[3]  # the last panel and its right-hand twin
+    assert rotation.get_ylabel() == "satellite rotation [deg]" and displacement.get_ylabel() == "displacement [mm]"
+    np.testing.assert_allclose(rotation.lines[0].get_ydata(), np.degrees(angle))
+    np.testing.assert_allclose(displacement.lines[0].get_ydata(), 1e3 * shift)

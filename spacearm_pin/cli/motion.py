@@ -77,7 +77,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
             plot_joint_motion(
                 result.t, result.q, result.qd, args.plot, f"torque {torque.tolist()} ({result.model_name})",
-                tau=result.tau, units=joint_units(robot.model),
+                tau=result.tau, units=joint_units(robot.model), joint_names=robot.joint_names,
                 limits={"lower": lower, "upper": upper, "velocity": urdf_limit(robot.model.velocityLimit),
                         "effort": urdf_limit(robot.model.effortLimit)},
             )  # fmt: skip
@@ -88,8 +88,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0) -> int:
     """``simulate --base floating``: ABA with the free-flyer; the base's pose and twist in the table."""
+    import numpy as np
+
     from ..finite import check_finite, quiet_floating_point
-    from ..motion.floating_motion import BASE_COLUMNS, simulate_floating
+    from ..motion.floating_motion import simulate_floating
+    from ..motion.floating_summary import floating_simulation_summary, floating_simulation_table
     from ..motion.simulate import format_events
 
     if args.model != "aba":
@@ -100,33 +103,40 @@ def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0) -> int:
             rtol=FLOATING_RTOL if args.rtol is None else args.rtol,
             atol=FLOATING_ATOL if args.atol is None else args.atol,
         )  # fmt: skip
-        nv = robot.n
-        columns = ["t", *(f"{p}{j + 1}" for p in ("q", "dq", "tau") for j in range(nv)), *BASE_COLUMNS, "x", "y", "z"]
-        import numpy as np
-
-        table = np.column_stack([motion.t, motion.q, motion.qd, motion.tau, motion.base_table()])
+        columns, table = floating_simulation_table(motion)
         check_finite(dict(zip(columns, table.T, strict=True)), "the motion overflows (expected smaller torques)")
         if args.out:
             from ..csv_table import write_table_csv
 
             write_table_csv(args.out, columns, table)
         if args.plot:
+            from ..motion.floating_motion import rotation_angle
             from ..plots import plot_joint_motion
 
-            plot_joint_motion(motion.t, motion.q, motion.qd, args.plot, f"torque {torque.tolist()} N m (floating base)")
-    summary = {
-        "torque_Nm": torque.tolist(), "rows": len(motion.t), "t_end_s": float(motion.t[-1]),
-        "q_final_rad": motion.q[-1].tolist(), "satellite": robot.satellite.to_dict(), **motion.summary(),
-    }  # fmt: skip
+            plot_joint_motion(
+                motion.t, motion.q, motion.qd, args.plot,
+                f"torque {torque.tolist()} N m, satellite free ({robot.satellite.mass:g} kg)",
+                tau=motion.tau, joint_names=robot.joint_names,
+                satellite=(rotation_angle(motion.base_pose[:, 3:7]),
+                           np.linalg.norm(motion.base_pose[:, :3] - motion.base_pose[0, :3], axis=1)),
+            )  # fmt: skip
+    summary = floating_simulation_summary(robot, motion, torque)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
+        from ..model.floating import describe_satellite
+
+        energy = summary["energy"]
         print(
             f"simulated {summary['t_end_s']:g} s ({summary['rows']} rows, floating base, satellite "
             f"{robot.satellite.mass:g} kg)\n"
             f"final q [rad]    {np.round(motion.q[-1], 6).tolist()}\n"
+            f"final qd [rad/s] {np.round(motion.qd[-1], 6).tolist()}\n"
+            f"energy: work {energy['work_J']:.6g} J, change of kinetic energy {energy['delta_kinetic_J']:.6g} J "
+            f"(balance error {energy['balance_error_J']:.3g} J)\n"
             f"satellite: largest rotation {summary['max_base_rotation_rad']:.4g} rad, largest displacement "
             f"{summary['max_base_displacement_m']:.4g} m\n"
+            f"{describe_satellite(summary['satellite'])}\n"
             f"momentum drift {summary['momentum_drift_relative']:.3g} (relative), centre of mass drift "
             f"{summary['com_drift_m']:.3g} m" + "".join(f"\n{line}" for line in format_events(summary["events"]))
         )
@@ -320,9 +330,17 @@ def cmd_torques(args: argparse.Namespace) -> int:
                 "effort": plan.tracker.effort_limit, "tip_speed": checks["peak tip speed"].limit[0],
                 "power": checks["peak power"].limit[0],
             }  # fmt: skip
+            satellite = None
+            if floating is not None:  # the base columns after the profile's: its pose, the rotation from the start
+                from ..motion.floating_motion import rotation_angle
+
+                base = table[:, 4 * nv + 6 :]
+                satellite = (rotation_angle(base[:, 3:7]), np.linalg.norm(base[:, :3] - base[0, :3], axis=1))
+                title += f", satellite free ({floating.satellite.mass:g} kg)"
             plot_joint_motion(
                 table[:, 0], q, qd, args.plot, title, tau=tau, units=joint_units(robot.model), limits=limits,
                 marks=plan.t_knots, tip_speed=table[:, 4 * nv + 4], power=table[:, 4 * nv + 5],
+                joint_names=robot.joint_names, satellite=satellite,
             )  # fmt: skip
     summary = {
         "robot": robot_label(args),

@@ -44,11 +44,19 @@ def cmd_view(args: argparse.Namespace) -> int:
     motion = mark_motion(
         motion, robot, waypoints=args.waypoints, plan=args.plan, frame=args.frame, robot_name=robot_label(args)
     )
+    if motion.base_pose is not None and args.base != "floating":  # the satellite moved: show it moving
+        print(
+            f"{args.profile} has the satellite's base_x..base_qw columns (a --base floating profile): shown with the "
+            "satellite free, moving by them, and the tool path in the inertial frame",
+            file=sys.stderr,
+        )
+        args.base = "floating"
     floating = floating_robot(args, with_visuals=True)
     if floating is not None and motion.base_pose is None:
         raise UsageError(
             f"--base floating moves the satellite by the profile's base_x..base_qw columns, and "
-            f"{args.profile or 'the demo'} has none (make it with torques or simulate --base floating)"
+            f"{args.profile or 'the demo'} has none: it is a fixed-base motion, leave out --base floating "
+            "(or make the profile with torques or simulate --base floating)"
         )
     _, speedup = motion.frame_times()
     if speedup > 1.0:

@@ -89,13 +89,18 @@ class SatelliteParams:
         com: centre of mass [m] in the root-link (base_link) frame, shape (3,).
         inertia: rotational inertia [kg m^2] about the CoM, base_link axes, shape (3, 3).
         source: where each of mass, inertia, com came from: ``argument``, ``urdf`` or
-            ``default``, e.g. ``{"mass": "argument", "inertia": "urdf", "com": "urdf"}``.
+            ``default``, and for the inertia also ``scaled`` (a mass given without inertia: the
+            URDF's or default body, same shape and size, at the given mass), e.g.
+            ``{"mass": "argument", "inertia": "scaled", "com": "urdf"}``.
+        scaled_from: with ``source["inertia"] == "scaled"``, the mass [kg] the inertia was
+            scaled from and where that body came from (``urdf`` or ``default``); else ``None``.
     """
 
     mass: float
     com: np.ndarray
     inertia: np.ndarray
     source: dict[str, str] = field(default_factory=dict)
+    scaled_from: tuple[float, str] | None = None
 
     def as_pinocchio(self) -> pin.Inertia:
         """The satellite as a Pinocchio spatial inertia in the base_link frame."""
@@ -108,7 +113,41 @@ class SatelliteParams:
             "com_m": np.asarray(self.com, float).tolist(),
             "inertia_kg_m2": np.asarray(self.inertia, float).tolist(),
             "source": dict(self.source),
+            **(
+                {}
+                if self.scaled_from is None
+                else {"inertia_scaled_from": {"mass_kg": self.scaled_from[0], "source": self.scaled_from[1]}}
+            ),
         }
+
+    def describe(self) -> str:
+        """One line: each parameter and where it came from (:func:`describe_satellite`)."""
+        return describe_satellite(self.to_dict())
+
+
+def describe_satellite(satellite: dict) -> str:
+    """One line of a satellite's parameters and where each came from (given, the URDF's, default, scaled).
+
+    Args:
+        satellite: :meth:`SatelliteParams.to_dict`'s form (as in the commands' JSON summaries).
+    """
+    names = {"argument": "given", "urdf": "the URDF's", "default": "default"}
+    source = satellite.get("source", {})
+    tensor = np.asarray(satellite["inertia_kg_m2"], float)
+    diagonal = bool(np.allclose(tensor, np.diag(np.diag(tensor)), rtol=0.0, atol=0.0))
+    moments = np.diag(tensor) if diagonal else np.linalg.eigvalsh(tensor)
+    scaled = satellite.get("inertia_scaled_from")
+    if scaled is not None:
+        body = "the URDF's" if scaled["source"] == "urdf" else "the default"
+        where = f"{body} {scaled['mass_kg']:g} kg body's, scaled to {satellite['mass_kg']:g} kg: same shape and size"
+    else:
+        where = names.get(source.get("inertia", "default"), "?")
+    return (
+        f"satellite: mass {satellite['mass_kg']:g} kg ({names.get(source.get('mass', 'default'), '?')}), inertia "
+        f"{'diagonal' if diagonal else 'principal moments'} {', '.join(f'{x:.6g}' for x in moments)} kg m^2 "
+        f"({where}), CoM {', '.join(f'{x:g}' for x in satellite['com_m'])} m in base_link "
+        f"({names.get(source.get('com', 'default'), '?')})"
+    )
 
 
 @dataclass(frozen=True)
@@ -254,7 +293,9 @@ def resolve_satellite(
     """Satellite parameters, each from the first source that gives it.
 
     Each comes from its argument, else the URDF root link's own ``<inertial>`` (when its mass
-    is positive), else the ``DEFAULT_SATELLITE_*`` constants.
+    is positive), else the ``DEFAULT_SATELLITE_*`` constants. A mass given without an inertia
+    scales that body's inertia with the mass (the same shape and size, another density: for the
+    default 2 m cube ``I = m s^2 / 6``), and ``source["inertia"]`` says ``scaled``.
 
     Args:
         own: the root link's own inertia read from the URDF, or ``None``.
@@ -268,11 +309,13 @@ def resolve_satellite(
     """
     urdf = own if own is not None and own.mass > 0.0 else None
     fallback = "urdf" if urdf is not None else "default"
+    scaled = base_mass is not None and base_inertia is None
     source = {
         "mass": "argument" if base_mass is not None else fallback,
         "com": "argument" if base_com is not None else fallback,
-        "inertia": "argument" if base_inertia is not None else fallback,
+        "inertia": "argument" if base_inertia is not None else "scaled" if scaled else fallback,
     }
+    body_mass = urdf.mass if urdf is not None else DEFAULT_SATELLITE_MASS  # the body whose inertia is kept or scaled
     if base_mass is None:
         base_mass = urdf.mass if urdf is not None else DEFAULT_SATELLITE_MASS
     if base_com is None:
@@ -292,6 +335,8 @@ def resolve_satellite(
         inertia = np.diag(moments)
     else:
         inertia = np.array(urdf.inertia) if urdf is not None else np.diag(DEFAULT_SATELLITE_INERTIA)
+        if scaled:
+            inertia = inertia * (float(mass) / body_mass)
     eig = np.sort(np.linalg.eigvalsh(inertia))
     if eig[0] + eig[1] < eig[2] * (1.0 - 1e-12):
         warnings.warn(
@@ -302,7 +347,8 @@ def resolve_satellite(
             ),
             stacklevel=3,
         )
-    return SatelliteParams(mass=float(mass), com=com, inertia=inertia, source=source)
+    scaled_from = (float(body_mass), fallback) if scaled else None
+    return SatelliteParams(mass=float(mass), com=com, inertia=inertia, source=source, scaled_from=scaled_from)
 
 
 def load_floating_robot(

@@ -38,13 +38,11 @@ from ..model.floating_state import (
     state_derivative,
     twist_local_to_world,
 )
+from . import columns
 from .simulate import RangeEvent, event_dicts
 
 #: The base columns of the tables.
-BASE_COLUMNS = [
-    "base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw",
-    "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
-]  # fmt: skip
+BASE_COLUMNS = list(columns.BASE_COLUMNS)
 #: Tolerances of the attitude integration of :func:`base_reaction` (``solve_ivp``, RK45).
 ATTITUDE_RTOL, ATTITUDE_ATOL = 1e-10, 1e-12
 #: Floor [kg m/s, kg m^2/s] of the momentum scale the drift is relative to.
@@ -101,6 +99,8 @@ class FloatingMotion:
         frame: the followed frame's name.
         events: joint-range events, in time order.
         stopped: True when stopped at the first range event.
+        kinetic: the whole system's kinetic energy [J] (Pinocchio's), shape (N,).
+        work: the joint torques' work [J] since t = 0, integrated with the state, shape (N,).
     """
 
     t: np.ndarray
@@ -115,6 +115,8 @@ class FloatingMotion:
     frame: str
     events: list[RangeEvent] = field(default_factory=list)
     stopped: bool = False
+    kinetic: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    work: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def base_table(self) -> np.ndarray:
         """Rows of :data:`BASE_COLUMNS` then ``x,y,z``, shape (N, 16)."""
@@ -216,8 +218,8 @@ def simulate_floating(
         def tau_of(t: float) -> np.ndarray:
             return constant
 
-    try:
-        y0 = np.concatenate([full_configuration(robot, q0), zero_momentum_velocity(robot, q0, v0)])
+    try:  # the state: Pinocchio's q_full, v_full, then the work of the joint torques
+        y0 = np.concatenate([full_configuration(robot, q0), zero_momentum_velocity(robot, q0, v0), [0.0]])
     except np.linalg.LinAlgError:
         raise SpacearmRuntimeError(
             "the satellite's inertia matrix is singular at q0 (expected a rigid satellite)"
@@ -230,7 +232,8 @@ def simulate_floating(
     def rhs(t, y):
         evaluations[0] += 1
         check_evaluations(evaluations[0], t, "the floating-base simulation")
-        out = state_derivative(robot, y, tau_of(t))
+        tau = tau_of(t)
+        out = np.append(state_derivative(robot, y[:-1], tau), np.dot(tau, y[-1 - n : -1]))
         if not np.all(np.isfinite(out)):
             raise SpacearmError(f"the motion overflows at t = {t:.4g} s; expected smaller torques or rates")
         return out
@@ -248,14 +251,18 @@ def simulate_floating(
         raise SpacearmRuntimeError(f"integration failed: {sol.message}")
     nq = robot.model.nq
     t_rows, y = rows_with_stop(sol)
-    q_full, v_full = y[:, :nq].copy(), y[:, nq:].copy()
+    q_full, v_full, work = y[:, :nq].copy(), y[:, nq:-1].copy(), y[:, -1].copy()
     q_full[:, 3:7] /= np.linalg.norm(q_full[:, 3:7], axis=1, keepdims=True)
     state = split_state(robot, q_full, v_full)
     drift, com = _drifts(robot, q_full, v_full)
     tau = np.array([tau_of(t) for t in t_rows])
+    kinetic = np.array(
+        [pin.computeKineticEnergy(robot.model, robot.data, qf, vf) for qf, vf in zip(q_full, v_full, strict=True)]
+    )
     return FloatingMotion(
         t_rows, state.q, state.qd, tau, state.base_pose, state.base_twist, frame_in_inertial(robot, q_full, frame),
         drift, com, robot.model.frames[robot.frame_id(frame)].name, events_found(events, sol), sol.status == 1,
+        kinetic, work,
     )  # fmt: skip
 
 

@@ -50,6 +50,21 @@ class PeakTracker:
         self.rows = 0
         self.info: dict[str, Any] = {}
         self.waypoint_miss: float | None = None
+        self.floating = False
+        self.timing_frame = "base"
+        self.tip_speed_base = 0.0
+
+    def set_frames(self, *, floating: bool, timing: str = "base") -> None:
+        """Say which frames the speeds are in.
+
+        Args:
+            floating: the satellite is free: the profile's ``tip_speed`` (and the table 1 check)
+                is the frame's speed in the inertial frame, besides its speed relative to the base.
+            timing: the frame whose speed ``--speed`` times: ``base`` (the plan in the base
+                frame) or ``inertial`` (``--track inertial``).
+        """
+        self.floating = floating
+        self.timing_frame = timing
 
     def describe(
         self,
@@ -88,6 +103,9 @@ class PeakTracker:
             self.qd = np.maximum(self.qd, np.max(np.abs(part.trajectory.qd), axis=0))
             self.power = max(self.power, float(np.max(part.power)))
             self.tip_speed = max(self.tip_speed, float(np.max(part.tip_speed)))
+            relative = getattr(part, "tip_speed_base", None)
+            relative = part.tip_speed if relative is None else relative
+            self.tip_speed_base = max(self.tip_speed_base, float(np.max(relative)))
         if rows:
             self.rows += len(part.tau)
 
@@ -113,12 +131,10 @@ class PeakTracker:
             return check.passed if any(np.isfinite(check.limit)) else None
 
         summary: dict[str, Any] = {**self.info, "samples": self.rows}
-        if self.timed_by_speed and self.tip_speed < SLOWER_THAN_TIMED * self.speed and "interpolation" in summary:
+        note = self._speed_note()
+        if note and "interpolation" in summary:
             interpolation = dict(summary["interpolation"])
-            interpolation["notes"] = [*interpolation["notes"], (
-                f"the joints' speed limits hold the motion below --speed {self.speed:g} m/s (peak tip speed "
-                f"{self.tip_speed:.4g} m/s): no segment is shorter than its largest joint move at that joint's limit"
-            )]  # fmt: skip
+            interpolation["notes"] = [*interpolation["notes"], note]
             summary["interpolation"] = interpolation
         summary.update(
             {
@@ -134,6 +150,11 @@ class PeakTracker:
                 "peak_tip_speed_m_s": tip.peak[0],
                 "tip_speed_limit_m_s": tip.to_dict()["limit"],
                 "timing_speed_m_s": self.speed,
+                "tip_speed_frame": "inertial" if self.floating else "base",
+                "timing_speed_frame": self.timing_frame,
+                "peak_tip_speed_base_frame_m_s": self.tip_speed_base,
+                "peak_tip_speed_inertial_m_s": self.tip_speed if self.floating else self.tip_speed_base,
+                "peak_joint_speed_fraction_of_limit": self.joint_speed_fraction(),
                 "within_tip_speed_limit": verdict(tip),
                 "limits": [check.to_dict() for check in (effort, velocity, power, tip)],
                 "waypoint_miss_m": self.waypoint_miss,
@@ -141,6 +162,41 @@ class PeakTracker:
         )
         summary["within_all_limits"] = all(summary[key] is not False for key in LIMIT_KEYS)
         return summary
+
+    def joint_speed_fraction(self) -> float | None:
+        """The largest peak joint speed as a share of its joint's URDF limit (``None``: no joint has one)."""
+        limited = np.isfinite(self.velocity_limit) & (self.velocity_limit > 0)
+        return float(np.max(self.qd[limited] / self.velocity_limit[limited])) if np.any(limited) else None
+
+    def _speed_note(self) -> str | None:
+        """The note on the tip speeds: which frame ``--speed`` times, and when the joints held the motion slower."""
+        if not self.timed_by_speed:
+            return None
+        timed = self.tip_speed_base if self.timing_frame == "base" else self.tip_speed
+        fraction = self.joint_speed_fraction()
+        joints = "" if fraction is None else f"; the joints reach up to {fraction:.3g} of their speed limits"
+        if self.floating:
+            other = (
+                f"in the inertial frame (the tip_speed column, checked against the tip speed limit) it peaks at "
+                f"{self.tip_speed:.4g} m/s"
+                if self.timing_frame == "base"
+                else f"relative to the satellite, in the base frame, it peaks at {self.tip_speed_base:.4g} m/s"
+            )
+            base_frame = self.timing_frame == "base"
+            where = "relative to the satellite, in the base frame" if base_frame else "in the inertial frame"
+            said = f"--speed {self.speed:g} m/s times the frame's speed {where}: peak {timed:.4g} m/s; {other}{joints}"
+            if timed < SLOWER_THAN_TIMED * self.speed:
+                said += (
+                    "; the joints' speed limits hold the motion below --speed: no segment is shorter than its "
+                    "largest joint move at that joint's limit"
+                )
+            return said
+        if timed >= SLOWER_THAN_TIMED * self.speed:
+            return None
+        return (
+            f"the joints' speed limits hold the motion below --speed {self.speed:g} m/s (peak tip speed "
+            f"{timed:.4g} m/s{joints}): no segment is shorter than its largest joint move at that joint's limit"
+        )
 
 
 def _limits(check: LimitCheck) -> list[float | None]:
@@ -165,8 +221,8 @@ def format_summary(summary: dict[str, Any], strict: bool = False) -> str:
             f"{p:.4g}/{'none' if lim is None else f'{lim:.4g}'}" for p, lim in zip(peaks, limits, strict=True)
         )
 
-    def scalar(value: float | None, unit: str) -> str:
-        return "no limit" if value is None else f"{value:g} {unit} (table 1)"
+    def scalar(value: float | None, unit: str, ok: bool | None) -> str:  # the limit and the verdict, "no limit" once
+        return "(no limit)" if value is None else f"/ {value:g} {unit} (table 1)  {mark(ok)}"
 
     lines = [
         f"{summary['waypoints']} waypoints, {summary['duration_s']:.4g} s, {summary['samples']} rows "
@@ -176,19 +232,23 @@ def format_summary(summary: dict[str, Any], strict: bool = False) -> str:
         "peak joint speed [rad/s] / limit:  "
         f"{pairs(summary['peak_joint_speed_rad_s'], summary['velocity_limit_rad_s'])}  "
         f"{mark(summary['within_velocity_limits'])}",
-        f"peak power {summary['peak_power_W']:.4g} W / {scalar(summary['power_limit_W'], 'W')}  "
-        f"{mark(summary['within_power_limit'])}",
-        f"peak tip speed {summary['peak_tip_speed_m_s']:.4g} m/s / {scalar(summary['tip_speed_limit_m_s'], 'm/s')}  "
-        f"{mark(summary['within_tip_speed_limit'])}",
+        f"peak power {summary['peak_power_W']:.4g} W "
+        f"{scalar(summary['power_limit_W'], 'W', summary['within_power_limit'])}",
+        f"peak tip speed{' (inertial frame)' if summary.get('tip_speed_frame') == 'inertial' else ''} "
+        f"{summary['peak_tip_speed_m_s']:.4g} m/s "
+        f"{scalar(summary['tip_speed_limit_m_s'], 'm/s', summary['within_tip_speed_limit'])}",
     ]
     if summary.get("waypoint_miss_m") is not None:
         lines.append(f"largest distance of the frame from a Cartesian waypoint: {summary['waypoint_miss_m']:.3g} m")
     if summary.get("base") == "floating":
+        from ..model.floating import describe_satellite
+
         satellite = summary["satellite"]
         lines.append(
             f"satellite free ({satellite['mass_kg']:g} kg): largest rotation "
             f"{summary['max_base_rotation_rad']:.4g} rad, momentum left {summary['max_momentum']:.3g} (should be 0)"
         )
+        lines.append(describe_satellite(satellite))
         if summary.get("max_waypoint_miss_inertial_m") is not None:
             misses = ", ".join(f"{m:.4g}" for m in summary["waypoint_miss_inertial_m"])
             lines.append(

@@ -93,6 +93,9 @@ class TorqueProfile:
         base: with the satellite free, the base columns
             (:data:`~spacearm_pin.motion.floating_motion.BASE_COLUMNS`), shape (N, 13); then
             ``p_tool`` and ``tip_speed`` are in the inertial frame. ``None`` for a fixed base.
+        tip_speed_base: with the satellite free, the frame's speed [m/s] relative to the base
+            (base frame: the speed ``--speed`` times), shape (N,); ``None`` for a fixed base
+            (``tip_speed`` is that speed).
     """
 
     trajectory: JointTrajectory
@@ -104,6 +107,7 @@ class TorqueProfile:
     q_knots: np.ndarray
     summary: dict[str, Any] = field(default_factory=dict)
     base: np.ndarray | None = None
+    tip_speed_base: np.ndarray | None = None
 
 
 def motion_kinematics(robot: Robot, frame: str | None = None, elbow: str | None = None) -> Kinematics:
@@ -290,11 +294,15 @@ class ProfilePlan:
             return profile_from_trajectory(self.robot, self.kin, traj, self.t_knots, self.q_knots, jobs=self.jobs)
         tau = self.floating.torques(traj.q, traj.qd, traj.qdd)
         power = np.sum(np.abs(tau * traj.qd), axis=1)
+        relative = np.linalg.norm(self.kin.tool_velocity(traj.q, traj.qd), axis=1)  # in the base frame
         if not rows:  # probes between the rows: no positions (the base's attitude moves on at rows), speeds
             speed = self.floating.frame_speeds(traj.q, traj.qd)
-            return TorqueProfile(traj, tau, np.zeros((len(t), 3)), speed, power, self.t_knots, self.q_knots)
+            zeros = np.zeros((len(t), 3))
+            return TorqueProfile(traj, tau, zeros, speed, power, self.t_knots, self.q_knots, tip_speed_base=relative)
         base, p_frame, speed = self.floating.rows(t, traj.q, traj.qd)
-        return TorqueProfile(traj, tau, p_frame, speed, power, self.t_knots, self.q_knots, base=base)
+        return TorqueProfile(
+            traj, tau, p_frame, speed, power, self.t_knots, self.q_knots, base=base, tip_speed_base=relative
+        )
 
     def blocks(self, rows: int = BLOCK_ROWS) -> Iterator[np.ndarray]:
         """The profile's rows, :func:`profile_columns`, in blocks of ``rows``; updates :attr:`tracker`.
@@ -490,6 +498,7 @@ def plan_profile(
         f"{steps[shortest]:.3g} s (expected a slower motion: longer times or a lower --speed)"
     )
     tracker = PeakTracker(robot.model, speed=speed, table1=table1, overflow_hint=hint, timed_by_speed=not timed)
+    tracker.set_frames(floating=floating is not None, timing="inertial" if track == "inertial" else "base")
     tracker.describe(
         frame=kin.frame, path=path, waypoints=len(t_knots), waypoint_times=t_knots, duration=duration,
         shape_preserving=shape_preserving, notes=notes,
