@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
+import itertools
 import json
 
 import numpy as np
+import pytest
 
 from spacearm_pin.cli import main
 from spacearm_pin.model.floating import load_floating_robot
-from spacearm_pin.motion.floating_motion import simulate_floating
 
 from .cases import PAPER
 
 #: The tracked tool's miss [m] at the waypoints (inertial frame), and the open-loop replay's.
-TRACK_ATOL, REPLAY_ATOL = 1e-6, 2e-3
+TRACK_ATOL, REPLAY_ATOL = 1e-6, 1e-4
 WAYPOINTS = "t,x,y,z\n0,2.5,0.0,0.3\n4,2.0,0.8,0.6\n8,2.2,-0.3,0.9\n"
 
 
@@ -27,9 +30,21 @@ def _profile(tmp_path, capsys, *options):
     return json.loads(capsys.readouterr().out), np.loadtxt(out, delimiter=",", skiprows=1)
 
 
-def test_tracking_in_the_inertial_frame_captures_where_the_fixed_base_plan_misses(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def tracked(tmp_path_factory):
+    """The rows of the README's example tracked in the inertial frame (200 Hz)."""
+    folder = tmp_path_factory.mktemp("tracked")
+    waypoints, out = folder / "w.csv", folder / "p.csv"
+    waypoints.write_text(WAYPOINTS)
+    with contextlib.redirect_stdout(io.StringIO()) as text:
+        argv = ["torques", str(waypoints), "--base", "floating", "--rate", "200", "--track", "inertial", "--json"]
+        assert main([*argv, "--out", str(out)]) == 0
+    return json.loads(text.getvalue()), np.loadtxt(out, delimiter=",", skiprows=1)
+
+
+def test_tracking_in_the_inertial_frame_captures_where_the_fixed_base_plan_misses(tmp_path, capsys, tracked):
     fixed, _ = _profile(tmp_path, capsys)
-    tracked, table = _profile(tmp_path, capsys, "--track", "inertial")
+    tracked, table = tracked
     assert fixed["max_waypoint_miss_inertial_m"] > PAPER.capture_tolerance
     assert tracked["max_waypoint_miss_inertial_m"] < TRACK_ATOL
     assert tracked["max_momentum"] < 1e-9 and tracked["max_base_rotation_rad"] > 1e-3
@@ -43,18 +58,106 @@ def test_tracking_in_the_inertial_frame_captures_where_the_fixed_base_plan_misse
         assert np.max(np.linalg.norm(off, axis=1)) < TRACK_ATOL
 
 
-def test_the_tracked_torques_replayed_open_loop_reach_the_waypoints(tmp_path, capsys):
-    """Independent of the planning: Pinocchio's free-flyer ABA driven by the profile's torques."""
-    _, table = _profile(tmp_path, capsys, "--track", "inertial")
-    t, tau = table[:, 0], table[:, 10:13]
+def _replay(t: np.ndarray, tau: np.ndarray, q0: np.ndarray, knots: np.ndarray) -> np.ndarray:
+    """The tool's inertial positions at ``knots`` [s] of the arm driven open loop by the torques ``tau`` (N, 3).
+
+    Written here, independent of the toolkit's simulation: scipy's ``solve_ivp`` on Pinocchio's
+    free-flyer ABA, state ``[q_full, v_full]`` (base twist in base_link axes, the quaternion's rate
+    by hand), from rest at the identity base pose. The torques are interpolated by a cubic spline
+    in each segment between waypoints (their derivative jumps at a waypoint, where the line is at rest).
+    """
+    import pinocchio as pin
+    from scipy.integrate import solve_ivp
+    from scipy.interpolate import CubicSpline
+
+    robot = load_floating_robot(with_visuals=False)
+    model, data = robot.model, robot.data
+    splines = []
+    for a, b in itertools.pairwise(knots):
+        inside = (t >= a - 1e-12) & (t <= b + 1e-12)
+        splines.append(CubicSpline(t[inside], tau[inside]))
 
     def torque(time: float) -> np.ndarray:
-        return np.array([np.interp(time, t, tau[:, j]) for j in range(3)])
+        k = min(int(np.searchsorted(knots, time, side="right")) - 1, len(splines) - 1)
+        return splines[max(k, 0)](time)
 
-    q0 = table[0, 1:4]
-    motion = simulate_floating(load_floating_robot(with_visuals=False), torque, q0=q0, duration=8.0, dt=4.0)
+    def rhs(time, y):
+        q_full, v_full = y[: model.nq].copy(), y[model.nq :]
+        quat = q_full[3:7] / np.linalg.norm(q_full[3:7])
+        q_full[3:7] = quat
+        x, yq, z, w = quat
+        rotation = pin.Quaternion(w, x, yq, z).toRotationMatrix()
+        wx, wy, wz = v_full[3:6]  # d quat / dt = quat * (omega, 0) / 2, omega in base_link axes
+        quat_rate = 0.5 * np.array([w * wx + yq * wz - z * wy, w * wy + z * wx - x * wz,
+                                    w * wz + x * wy - yq * wx, -x * wx - yq * wy - z * wz])  # fmt: skip
+        accel = pin.aba(model, data, q_full, v_full, np.concatenate([np.zeros(6), torque(time)]))
+        return np.concatenate([rotation @ v_full[:3], quat_rate, v_full[6:], accel])
+
+    q_start = np.concatenate([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], q0])
+    y0 = np.concatenate([q_start, np.zeros(model.nv)])
+    sol = solve_ivp(rhs, (knots[0], knots[-1]), y0, t_eval=knots, rtol=1e-11, atol=1e-12, method="DOP853")
+    assert sol.success, sol.message
+    out = []
+    for y in sol.y.T:
+        q_full = y[: model.nq].copy()
+        q_full[3:7] /= np.linalg.norm(q_full[3:7])
+        pin.framesForwardKinematics(model, data, q_full)
+        out.append(data.oMf[model.getFrameId("tool")].translation.copy())
+    return np.array(out)
+
+
+def test_the_tracked_torques_replayed_open_loop_reach_the_waypoints(tracked):
+    """Independent of the planning: Pinocchio's free-flyer ABA driven by the profile's torques, 0.1 mm.
+
+    (With the joint accelerations from finite differences of the rate law, the torques were off by
+    up to 2e-3 N m.)"""
+    points = np.loadtxt(WAYPOINTS.splitlines()[1:], delimiter=",")
+    table = tracked[1]
+    reached = _replay(table[:, 0], table[:, 10:13], table[0, 1:4], points[:, 0])
+    np.testing.assert_allclose(reached, points[:, 1:], atol=REPLAY_ATOL)
+
+
+def test_the_tracked_rates_and_accelerations_are_the_derivatives_of_the_written_positions(tracked):
+    """q, dq, ddq of the CSV by finite differences of its own rows (200 Hz), and ddq against central
+    differences of the rate law at a fine step; at the rest ends ddq is zero to rounding."""
+    from spacearm_pin.motion.inertial_tracking import InertialTracking
+    from spacearm_pin.motion.line_path import LinePath
+
+    table = tracked[1]
+    t, q, qd, qdd = table[:, 0], table[:, 1:4], table[:, 4:7], table[:, 7:10]
+    knots = np.loadtxt(WAYPOINTS.splitlines()[1:], delimiter=",")[:, 0]
+    # rows with two neighbours 5 ms apart on both sides, away from a waypoint (where the jerk jumps); five-point
+    # differences (error h^4/30 times the fifth derivative: 1e-11 here), so that a 1e-6 error shows
+    h = 5e-3
+    step = np.diff(t)
+    even = np.abs(step - h) < 1e-9
+    i = 2 + np.flatnonzero(even[:-3] & even[1:-2] & even[2:-1] & even[3:])
+    i = i[np.min(np.abs(t[i, None] - knots[None, :]), axis=1) > 2.5 * h]
+    assert len(i) > 1000
+
+    def rate(x):  # d/dt of the rows x at i
+        return (8 * (x[i + 1] - x[i - 1]) - (x[i + 2] - x[i - 2])) / (12 * h)
+
+    np.testing.assert_allclose(rate(q), qd[i], atol=1e-7)
+    np.testing.assert_allclose(rate(qd), qdd[i], atol=1e-6)  # the dense output is the flow to ~2e-7 rad/s^2
+    second = (-q[i + 2] + 16 * q[i + 1] - 30 * q[i] + 16 * q[i - 1] - q[i - 2]) / (12 * h * h)
+    # (the written q carry the integration's ~1e-11 rad, times 64 / (12 h^2) here: a coarser check)
+    np.testing.assert_allclose(second, qdd[i], atol=3e-5)
+    # the closed form against the rate law's own central differences (h = 1e-4 s: error of order h^2)
+    robot = load_floating_robot(with_visuals=False)
     points = np.loadtxt(WAYPOINTS.splitlines()[1:], delimiter=",")[:, 1:]
-    np.testing.assert_allclose(motion.p_frame, points, atol=REPLAY_ATOL)
+    tracking = InertialTracking(robot, LinePath(knots, points, None), q[0])
+    h = 1e-4
+    for time in (0.37, 1.9, 3.3, 5.2, 7.61):
+        y = tracking.solution.sol(time)
+        rate, accel = tracking.rates_and_accelerations(time, y)
+        np.testing.assert_allclose(rate, tracking.rates(time, y)[0], rtol=1e-12, atol=1e-15)
+        before, after = (tracking.rates(s, tracking.solution.sol(s))[0] for s in (time - h, time + h))
+        np.testing.assert_allclose(accel, (after - before) / (2 * h), atol=1e-6)
+        assert np.max(np.abs(accel)) > 1e-3  # a real acceleration, not zero everywhere
+    # at rest at the start and the end: zero (one-sided differences gave 6.6e-6 rad/s^2)
+    assert np.max(np.abs(qdd[0])) < 1e-10 and np.max(np.abs(qdd[-1])) < 1e-7
+    assert np.max(np.abs(qd[0])) < 1e-12 and np.max(np.abs(qd[-1])) < 1e-8
 
 
 #: ur5 pose waypoints (times given: the tool's roll, pitch, yaw [rad] as in a URDF's rpy).

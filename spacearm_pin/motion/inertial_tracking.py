@@ -10,8 +10,14 @@ so the joint positions and the base's attitude are integrated together (``solve_
 error-controlled, dense output); the base's position follows from the fixed centre of mass.
 The feedback term ``K`` only removes the integration's own drift.
 
-The joint accelerations are the derivative of the rates along the integrated solution
-(central differences of the rate law, step :data:`RATE_DIFF_STEP`).
+The joint accelerations are the exact time derivative of the rate law along the motion
+(:meth:`InertialTracking.rates_and_accelerations`), in closed form: with ``A = J* J*^T + d^2 I``,
+``mu = A^-1 r`` and ``qd = J*^T mu`` (``r`` the commanded task rate),
+``qdd = dJ*^T mu + J*^T A^-1 (dr - (dJ* J*^T + J* dJ*^T) mu)``, where
+``dJ* = dJ_m + dJ_b S + J_b dS`` (``S = -H_b^-1 H_bm``, ``dS = -H_b^-1 (dH_bm + dH_b S)``, ``dM = C + C^T``
+from Pinocchio's Coriolis matrix, ``dJ`` Pinocchio's frame Jacobian time variation) and
+``dr = a_line + K (v_line - J* qd)`` (and ``dw_line + K Jlog3(R_e) R_e^T (w_line - R_e w_tool)``
+on the angular rows). At a waypoint, where the line is at rest, it is zero.
 """
 
 from __future__ import annotations
@@ -33,8 +39,6 @@ TRACK_GAIN = 20.0
 TRACK_DAMPING = 1e-6
 #: Tolerances of the integration.
 TRACK_RTOL, TRACK_ATOL = 1e-10, 1e-12
-#: Time step [s] of the central differences giving the joint accelerations.
-RATE_DIFF_STEP = 1e-5
 
 
 class InertialTracking:
@@ -100,6 +104,55 @@ class InertialTracking:
         omega = zero_momentum_velocity(self.robot, q, qd)[3:BASE_NV]
         return qd, attitude_rate(quat, omega)
 
+    def rates_and_accelerations(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint rates (n,) [rad/s or m/s] of the rate law and their exact time derivative (n,) [rad/s^2 or m/s^2].
+
+        Args:
+            t: time [s].
+            y: the state ``[q, quat]`` (joint positions, the base's attitude quaternion).
+        """
+        from ..model.floating_dynamics import composite_inverse
+
+        robot, model, data, fid = self.robot, self.robot.model, self.robot.data, self.frame_id
+        q, quat = y[: self.n], y[self.n :]
+        q_full = full_configuration(robot, q, self.pose(q, quat))
+        mass = pin.crba(model, data, q_full)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        h_b_inv = composite_inverse(data.Ycrb[1])
+        s = -h_b_inv @ mass[:BASE_NV, BASE_NV:]  # the base twist (base_link axes) per joint rate
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        jac_full = pin.computeFrameJacobian(model, data, q_full, fid, world)
+        placement = data.oMf[fid]
+        jac_star = jac_full[:, BASE_NV:] + jac_full[:, :BASE_NV] @ s
+        p_line, v_line, a_line, rot_line, w_line, dw_line = self.path.task(np.array([t]))
+        rows = 3 if rot_line is None else 6
+        jac = jac_star[:rows]
+        target = v_line[0] + TRACK_GAIN * (p_line[0] - placement.translation)
+        if rot_line is not None:
+            turn = rot_line[0] @ placement.rotation.T
+            target = np.concatenate([target, w_line[0] + TRACK_GAIN * pin.log3(turn)])
+        a_mat = jac @ jac.T + TRACK_DAMPING**2 * np.eye(rows)
+        mu = np.linalg.solve(a_mat, target)
+        qd = jac.T @ mu
+        v_full = np.concatenate([s @ qd, qd])
+        # the time derivatives along the motion: M's (C + C^T), the frame Jacobian's, then S's and J*'s
+        coriolis = pin.computeCoriolisMatrix(model, data, q_full, v_full)
+        mass_rate = coriolis + coriolis.T
+        s_rate = -h_b_inv @ (mass_rate[:BASE_NV, BASE_NV:] + mass_rate[:BASE_NV, :BASE_NV] @ s)
+        pin.computeJointJacobiansTimeVariation(model, data, q_full, v_full)
+        pin.updateFramePlacement(model, data, fid)
+        jac_rate_full = pin.getFrameJacobianTimeVariation(model, data, fid, world)
+        jac_rate = (jac_rate_full[:, BASE_NV:] + jac_rate_full[:, :BASE_NV] @ s + jac_full[:, :BASE_NV] @ s_rate)[:rows]
+        twist = jac_star @ qd  # the tool's velocity [m/s] and angular velocity [rad/s], inertial axes
+        target_rate = a_line[0] + TRACK_GAIN * (v_line[0] - twist[:3])
+        if rot_line is not None:
+            spin = w_line[0] - turn @ twist[3:]  # the angular velocity of R_line R_tool^T (inertial axes)
+            error_rate = pin.Jlog3(turn) @ turn.T @ spin
+            target_rate = np.concatenate([target_rate, dw_line[0] + TRACK_GAIN * error_rate])
+        a_rate = jac_rate @ jac.T + jac @ jac_rate.T
+        mu_rate = np.linalg.solve(a_mat, target_rate - a_rate @ mu)
+        return qd, jac_rate.T @ mu + jac.T @ mu_rate
+
     def _derivative(self, t: float, y: np.ndarray) -> np.ndarray:
         self.evaluations += 1
         check_evaluations(self.evaluations, t, "the inertial tracking")
@@ -124,14 +177,11 @@ class InertialTracking:
         """
         t = np.clip(np.asarray(t, dtype=float), self.path.t_knots[0], self.path.t_knots[-1])
         y = self.solution.sol(t).T
-        n, h = self.n, RATE_DIFF_STEP
+        n = self.n
         q, qd, qdd = y[:, :n].copy(), np.empty((len(t), n)), np.zeros((len(t), n))
-        lo, hi = float(self.path.t_knots[0]), float(self.path.t_knots[-1])
         for i, ti in enumerate(t):
-            qd[i] = self.rates(float(ti), y[i])[0]
-            if not accelerations:
-                continue
-            a, b = max(lo, ti - h), min(hi, ti + h)
-            ya, yb = self.solution.sol(a), self.solution.sol(b)
-            qdd[i] = (self.rates(b, yb)[0] - self.rates(a, ya)[0]) / (b - a)
+            if accelerations:
+                qd[i], qdd[i] = self.rates_and_accelerations(float(ti), y[i])
+            else:
+                qd[i] = self.rates(float(ti), y[i])[0]
         return JointTrajectory(t, q, qd, qdd)
