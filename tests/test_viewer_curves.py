@@ -63,7 +63,7 @@ ROTATION = ["satellite rotation from its start attitude"]
         ("torques", JOINTS + TOOL),
         ("simulate", [*JOINTS, "energy"]),
         ("torques_floating", JOINTS + TOOL + ROTATION),
-        ("simulate_floating", JOINTS + ROTATION),
+        ("simulate_floating", [*JOINTS, "energy", *ROTATION]),
     ],
 )
 def test_each_profile_gives_its_panels_with_units(profiles, arm, kind, expected):

@@ -198,8 +198,14 @@ class ReducedInverseDynamics:
 def reduced_inverse_dynamics(robot: FloatingRobot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
     """Joint torques of the arm on a free-floating satellite (zero momentum, zero base wrench).
 
-    A convenience around :class:`ReducedInverseDynamics` (which keeps its thread pool between
-    calls: use it for repeated evaluations).
+    One state (up to :data:`~.floating_cache.SMALL_BATCH`) costs one CRBA and one RNEA, no thread
+    pool (:func:`~.floating_cache.one_state_torques`); a batch goes through a
+    :class:`ReducedInverseDynamics` kept per robot (:func:`~.floating_cache.reduced_dynamics_for`:
+    a new one only for a new robot or an edited model). Many states are much faster at once,
+    as arrays of shape (N, n) (one batched RNEA), and with threads through the class itself::
+
+        tau = reduced_inverse_dynamics(robot, q, qd, qdd)          # q, qd, qdd of shape (N, n)
+        tau = ReducedInverseDynamics(robot, jobs=4)(q, qd, qdd)    # the same, 4 threads
 
     Args:
         robot: the floating robot.
@@ -210,5 +216,8 @@ def reduced_inverse_dynamics(robot: FloatingRobot, q: np.ndarray, qd: np.ndarray
     Returns:
         Torques [N m or N], the shape of ``q``.
     """
-    tau = ReducedInverseDynamics(robot)(q, qd, qdd)
+    from .floating_cache import reduced_torques
+
+    states = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
+    tau = reduced_torques(robot, *states)
     return tau[0] if np.ndim(q) == 1 else tau
