@@ -57,8 +57,8 @@ def reduced_dynamics_for(robot: FloatingRobot):
             return dynamics
     dynamics = ReducedInverseDynamics(robot)
 
-    def forget(_: object, key: int = key) -> None:  # the robot is gone
-        _KEPT.pop(key, None)
+    def forget(_: object, key: int = key, kept: dict = _KEPT) -> None:  # the robot is gone (also at exit)
+        kept.pop(key, None)
 
     _KEPT[key] = (weakref.ref(robot, forget), robot.model, fingerprint, dynamics)
     _STATS["built"] += 1
