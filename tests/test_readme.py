@@ -65,11 +65,11 @@ def test_the_drift_check_sees_a_missing_name():
     assert not _resolves("spacearm_pin.kinematics")
 
 
-def _other_robot_examples() -> tuple[dict[str, str], list[list[str]]]:
-    """The waypoint files and commands of the README's "Other robots" section."""
+def _other_robot_examples(heading: str = "### Other robots") -> tuple[dict[str, str], list[list[str]]]:
+    """The waypoint files and commands of a README section ("Other robots" by default)."""
     import shlex
 
-    section = README.split("### Other robots", 1)[1].split("\n## ", 1)[0]
+    section = README.split(heading, 1)[1].split("\n## ", 1)[0].split("\n### ", 1)[0]
     files = {}
     for block in re.findall(r"```csv\n(.*?)```", section, flags=re.S):
         name = re.match(r"# (\S+\.csv)", block).group(1)
@@ -79,11 +79,26 @@ def _other_robot_examples() -> tuple[dict[str, str], list[list[str]]]:
 
 
 def test_every_other_robot_example_of_the_readme_runs(tmp_path):
+    files, commands = _other_robot_examples()
+    assert {"ur5_waypoints.csv", "xarm7_waypoints.csv"} <= set(files) and len(commands) >= 5
+    _run_examples(tmp_path, files, commands)
+
+
+def test_the_arm_example_of_the_readme_runs_inside_its_shell(tmp_path):
+    import numpy as np
+
+    files, commands = _other_robot_examples("### An example on the arm")
+    assert set(files) == {"arm_waypoints.csv"} and len(commands) == 2
+    points = np.loadtxt(files["arm_waypoints.csv"].splitlines()[2:], delimiter=",")
+    reach = np.linalg.norm(points - [0.3, 0.0, 0.0], axis=1)  # from joint 2 (the URDF's joint2 origin)
+    assert np.all((reach > 1.909) & (reach < 2.7)), reach
+    _run_examples(tmp_path, files, commands)
+
+
+def _run_examples(tmp_path, files: dict[str, str], commands: list[list[str]]) -> None:
     import subprocess
     import sys
 
-    files, commands = _other_robot_examples()
-    assert {"ur5_waypoints.csv", "xarm7_waypoints.csv"} <= set(files) and len(commands) >= 5
     for name, text in files.items():
         (tmp_path / name).write_text(text)
     for argv in commands:
@@ -92,6 +107,6 @@ def test_every_other_robot_example_of_the_readme_runs(tmp_path):
             [sys.executable, "-m", "spacearm_pin", *argv[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=300
         )
         assert proc.returncode == 0, f"{' '.join(argv)}: {proc.stderr}"
-        for option in ("--out", "--html"):
+        for option in ("--out", "--html", "--plot"):
             if option in argv:
                 assert (tmp_path / argv[argv.index(option) + 1]).stat().st_size > 0

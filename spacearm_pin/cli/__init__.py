@@ -124,7 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--stop-at-limits", action="store_true", help="stop when a joint leaves its range")
     sim.add_argument("--model", choices=["aba", "closed-form", "paper"], default="aba", help="dynamics (default aba)")
     add_urdf_options(sim)
-    sim.add_argument("--out", metavar="sim.csv", help="write t,q1..,dq1..,tau1..,kinetic,work")
+    sim.add_argument(
+        "--out", metavar="sim.csv",
+        help="write t,q1..,dq1..,tau1..,kinetic,work (with --base floating then x,y,z and base_x..base_wz)",
+    )  # fmt: skip
     sim.add_argument("--plot", metavar="sim.png", help="plot angles and velocities")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.set_defaults(func=cmd_simulate)
@@ -149,10 +152,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     torques = sub.add_parser(
         "torques",
-        help="torque profile through a waypoint list (CSV), for the arm or any fixed-base robot",
+        help="torque profile through a waypoint list (CSV), for the arm or any robot of one-DOF joints, "
+        "its base fixed or, with --base floating, on a free satellite",
         description="WAYPOINTS.csv has a header and columns q1..qN [rad] (or the robot's joint names), or x,y,z [m] "
         "of --frame in the base frame, optionally with qx,qy,qz,qw or roll,pitch,yaw [rad]; optional t [s]. "
-        "Writes t,q1..qN,dq1..dqN,ddq1..ddqN,tau1..tauN,x,y,z,tip_speed,power.",
+        "Writes t,q1..qN,dq1..dqN,ddq1..ddqN,tau1..tauN,x,y,z,tip_speed,power (with --base floating then "
+        "base_x..base_wz, and x,y,z and tip_speed in the inertial frame).",
     )
     torques.add_argument("waypoints", metavar="WAYPOINTS.csv", help="columns x,y,z [m] or q1..qN [rad], optional t [s]")
     add_urdf_options(torques)
