@@ -191,7 +191,9 @@ def test_a_textbook_model_passes_on_the_heaviest_satellite(tmp_path, capsys, mas
 
     module = tmp_path / "textbook.py"
     module.write_text(TEXTBOOK_MODULE.format(urdf=str(default_urdf_path()), mass=mass))
+    inertia = ",".join([repr(2500.0 * 2.0**2 / 6.0)] * 3)  # the module keeps the URDF's inertia
     argv = ["verify", "--model", f"{module}:tau", "--base", "floating", "--base-mass", str(mass), "--samples", "300"]
+    argv += ["--base-inertia", inertia]
     assert main([*argv, "--json", "--no-structure"]) == 0, capsys.readouterr().out[-2000:]
     report = json.loads(capsys.readouterr().out)
     raised = "rtol raised" in json.dumps(report)
