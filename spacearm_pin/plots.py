@@ -106,9 +106,14 @@ def plot_joint_motion(
                     hidden = True
                     continue
                 ax.axhline(bound, color=colour, linestyle="--", linewidth=0.8, alpha=0.7)
-        if hidden:  # inside the panel, top right: a second line of the y label would run into the next panel
-            ax.text(0.99, 0.96, f"limits > {LIMIT_VIEW_FACTOR:g}x the peak not drawn", transform=ax.transAxes,
-                    ha="right", va="top", fontsize=7, color="grey")  # fmt: skip
+        if hidden:  # a second line of the y label ran into the next panel: above the panel, right (the first
+            # panel's top has the figure's title: there, inside the panel on a light box)
+            note = f"limits > {LIMIT_VIEW_FACTOR:g}x the peak not drawn"
+            if ax is np.atleast_1d(axes)[0]:
+                ax.text(0.99, 0.96, note, transform=ax.transAxes, ha="right", va="top", fontsize=7, color="grey",
+                        bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none", "pad": 1})  # fmt: skip
+            else:
+                ax.set_title(note, loc="right", fontsize=7, color="grey", pad=2)
         for mark in [] if marks is None else marks:
             ax.axvline(mark, color="grey", linestyle=":", linewidth=0.8)
         ax.set_ylabel(label)

@@ -45,6 +45,7 @@ def tracked(tmp_path_factory):
 def test_tracking_in_the_inertial_frame_captures_where_the_fixed_base_plan_misses(tmp_path, capsys, tracked):
     fixed, _ = _profile(tmp_path, capsys)
     tracked, table = tracked
+    assert tracked["tip_speed_frame"] == "inertial" and tracked["timing_speed_frame"] is None  # timed by t
     assert fixed["max_waypoint_miss_inertial_m"] > PAPER.capture_tolerance
     assert tracked["max_waypoint_miss_inertial_m"] < TRACK_ATOL
     assert tracked["max_momentum"] < 1e-9 and tracked["max_base_rotation_rad"] > 1e-3

@@ -38,10 +38,16 @@ def test_profile_figure_has_units_limit_lines_and_waypoint_marks(tmp_path, monke
     assert horizontal(axes[0]) == [-1.0, 0.0, 1.0, 1.0]  # both joints' ranges
     assert horizontal(axes[1]) == [-1.5, 1.5]  # joint 2 has no velocity limit
     assert horizontal(axes[2]) == [-3.0, 3.0]  # 1e6 N m is off scale: left out, and said
-    notes = [text for text in axes[2].texts if "not drawn" in text.get_text()]  # said inside the panel
-    assert len(notes) == 1 and "not drawn" not in labels[2] and notes[0].get_transform() == axes[2].transAxes
-    x, y = notes[0].get_position()
-    assert 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0  # in the panel's own box: it cannot run into the next panel
+    # said above the panel, right-aligned (as a second line of the y label it ran into the next panel)
+    assert "not drawn" not in labels[2] and "not drawn" in axes[2].get_title(loc="right")
+    assert not any("not drawn" in ax.get_title(loc="right") for k, ax in enumerate(axes) if k != 2)
+    fig = captured["fig"]
+    fig.canvas.draw()
+    from matplotlib.text import Text
+
+    (note,) = [c for c in axes[2].get_children() if isinstance(c, Text) and "not drawn" in c.get_text()]
+    box, below = note.get_window_extent(), axes[3].get_window_extent()
+    assert box.y0 > below.y1  # above the next panel, not over it
     assert [text.get_text() for text in axes[0].get_legend().get_texts()] == ["joint 1", "joint 2"]
     assert horizontal(axes[3]) == [0.3] and horizontal(axes[4]) == []
     vertical = [line for line in axes[0].lines if line.get_linestyle() == ":"]

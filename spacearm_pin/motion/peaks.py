@@ -151,7 +151,7 @@ class PeakTracker:
                 "tip_speed_limit_m_s": tip.to_dict()["limit"],
                 "timing_speed_m_s": self.speed,
                 "tip_speed_frame": "inertial" if self.floating else "base",
-                "timing_speed_frame": self.timing_frame,
+                "timing_speed_frame": self.timing_frame if self.timed_by_speed else None,  # None: timed by t
                 "peak_tip_speed_base_frame_m_s": self.tip_speed_base,
                 "peak_tip_speed_inertial_m_s": self.tip_speed if self.floating else self.tip_speed_base,
                 "peak_joint_speed_fraction_of_limit": self.joint_speed_fraction(),
