@@ -144,12 +144,13 @@ def test_the_tracked_rates_and_accelerations_are_the_derivatives_of_the_written_
     second = (-q[i + 2] + 16 * q[i + 1] - 30 * q[i] + 16 * q[i - 1] - q[i - 2]) / (12 * h * h)
     # (the written q carry the integration's ~1e-11 rad, times 64 / (12 h^2) here: a coarser check)
     np.testing.assert_allclose(second, qdd[i], atol=3e-5)
-    # the closed form against the rate law's own central differences (h = 1e-4 s: error of order h^2)
+    # the closed form against the rate law's own central differences (h = 1e-4 s: error of order h^2), on the
+    # first waypoint's line to a nearby point (a short integration)
     robot = load_floating_robot(with_visuals=False)
-    points = np.loadtxt(WAYPOINTS.splitlines()[1:], delimiter=",")[:, 1:]
-    tracking = InertialTracking(robot, LinePath(knots, points, None), q[0])
+    points = np.array([[2.5, 0.0, 0.3], [2.3, 0.3, 0.45]])
+    tracking = InertialTracking(robot, LinePath(np.array([0.0, 1.5]), points, None), q[0])
     h = 1e-4
-    for time in (0.37, 1.9, 3.3, 5.2, 7.61):
+    for time in (0.11, 0.37, 0.8, 1.2, 1.43):
         y = tracking.solution.sol(time)
         rate, accel = tracking.rates_and_accelerations(time, y)
         np.testing.assert_allclose(rate, tracking.rates(time, y)[0], rtol=1e-12, atol=1e-15)
