@@ -157,7 +157,7 @@ def test_the_tracked_rates_and_accelerations_are_the_derivatives_of_the_written_
         before, after = (tracking.rates(s, tracking.solution.sol(s))[0] for s in (time - h, time + h))
         np.testing.assert_allclose(accel, (after - before) / (2 * h), atol=1e-6)
         assert np.max(np.abs(accel)) > 1e-3  # a real acceleration, not zero everywhere
-    # at rest at the start and the end: zero (one-sided differences gave 6.6e-6 rad/s^2)
+    # at rest at the start and the end: zero to rounding (one-sided differences of the rates gave 3e-6 rad/s^2)
     assert np.max(np.abs(qdd[0])) < 1e-10 and np.max(np.abs(qdd[-1])) < 1e-7
     assert np.max(np.abs(qd[0])) < 1e-12 and np.max(np.abs(qd[-1])) < 1e-8
 
