@@ -38,7 +38,39 @@ def test_profile_figure_has_units_limit_lines_and_waypoint_marks(tmp_path, monke
     assert horizontal(axes[0]) == [-1.0, 0.0, 1.0, 1.0]  # both joints' ranges
     assert horizontal(axes[1]) == [-1.5, 1.5]  # joint 2 has no velocity limit
     assert horizontal(axes[2]) == [-3.0, 3.0]  # 1e6 N m is off scale: left out, and said
-    assert "not drawn" in labels[2]
+    # said above the panel, right-aligned (as a second line of the y label it ran into the next panel)
+    assert "not drawn" not in labels[2] and "not drawn" in axes[2].get_title(loc="right")
+    assert not any("not drawn" in ax.get_title(loc="right") for k, ax in enumerate(axes) if k != 2)
+    fig = captured["fig"]
+    fig.canvas.draw()
+    from matplotlib.text import Text
+
+    (note,) = [c for c in axes[2].get_children() if isinstance(c, Text) and "not drawn" in c.get_text()]
+    box, below = note.get_window_extent(), axes[3].get_window_extent()
+    assert box.y0 > below.y1  # above the next panel, not over it
+    assert [text.get_text() for text in axes[0].get_legend().get_texts()] == ["joint 1", "joint 2"]
     assert horizontal(axes[3]) == [0.3] and horizontal(axes[4]) == []
     vertical = [line for line in axes[0].lines if line.get_linestyle() == ":"]
     assert len(vertical) == 3
+
+
+def test_legends_use_the_joint_names_and_the_satellite_gets_its_panel(tmp_path, monkeypatch):
+    captured = {}
+
+    def keep(fig, path):
+        captured["fig"] = fig
+        return path
+
+    monkeypatch.setattr(plots, "_save", keep)
+    t = np.linspace(0.0, 2.0, 50)
+    q = np.column_stack([np.sin(t), 0.5 * t])
+    angle, shift = 0.01 * t**2, 0.002 * t
+    plots.plot_joint_motion(
+        t, q, q, tmp_path / "p.png", "test", joint_names=["shoulder", "elbow"], satellite=(angle, shift)
+    )
+    axes = captured["fig"].axes
+    assert [text.get_text() for text in axes[0].get_legend().get_texts()] == ["shoulder", "elbow"]
+    rotation, displacement = axes[2], axes[3]  # the last panel and its right-hand twin
+    assert rotation.get_ylabel() == "satellite rotation [deg]" and displacement.get_ylabel() == "displacement [mm]"
+    np.testing.assert_allclose(rotation.lines[0].get_ydata(), np.degrees(angle))
+    np.testing.assert_allclose(displacement.lines[0].get_ydata(), 1e3 * shift)
