@@ -30,8 +30,9 @@ def format_block(table: np.ndarray) -> bytes:
         table: numbers, shape (N, C); non-finite ones are written ``nan``, ``inf``, ``-inf``.
 
     Returns:
-        The rows as ASCII bytes (``1.5``, ``-0.0``, ``1e-05``, ``2.5e+20``: what
-        ``float()``, ``numpy.loadtxt`` and spreadsheets read back exactly).
+        The rows as ASCII bytes in orjson's shortest form (``1.5``, ``-0.0``, ``0.00001``,
+        ``2.9947009473236547e-6``, ``2.5e+20``; Python's repr for a table holding nan or inf):
+        what ``float()``, ``numpy.loadtxt`` and spreadsheets read back exactly.
     """
     table = np.ascontiguousarray(table, dtype=np.float64)
     if table.ndim != 2:
