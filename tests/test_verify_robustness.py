@@ -39,7 +39,10 @@ def test_singular_mass_matrix_fails_naming_the_joint():
     assert checks["mass_matrix_positive_definite"].passed is False
     assert "singular" in checks["mass_matrix_positive_definite"].detail
     assert "joint 3 (joint3)" in checks["mass_matrix_positive_definite"].detail
-    assert checks["energy_balance"].passed is None  # cannot simulate a singular M: inconclusive, not a crash
+    # the robot's M is far from singular there: a model within tolerance would be too, so it is a finding
+    for name in ("forward_dynamics_vs_aba", "energy_balance"):
+        assert checks[name].passed is False and "singular" in checks[name].detail
+        assert "v mostly joint 3 (joint3)" in checks[name].detail, checks[name].detail
 
 
 def test_model_of_zeros_and_velocity_only_models_fail():

@@ -62,6 +62,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     robot = load_robot(urdf, gravity=gravity, with_visuals=False)
     require_moving_joints(robot)
     check_samples(args.samples, robot.model.nv)
+    floating = floating_robot(args)  # first: its refusal of --gravity is the hint that fits the mode
     if args.model in ("paper", "closed-form") and gravity is not None and any(gravity):
         raise UsageError(
             f"--model {args.model} with --gravity {args.gravity}: {args.model} models the paper's arm in micro-gravity "
@@ -83,7 +84,6 @@ def cmd_verify(args: argparse.Namespace) -> int:
         else:
             model = model_from_spec(args.model, robot.model.nv, BUILTIN_MODELS)
         reference = None
-        floating = floating_robot(args)
         if floating is not None:
             from ..verify.floating_reference import FloatingReference
 

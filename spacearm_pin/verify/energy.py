@@ -16,8 +16,10 @@ the work of the non-gravity torques integrated alongside. A Lagrangian model sat
   ``tol_M`` per entry, which changes the balance by up to ``T |qd|_1 tol_tau + nv tol_M (|qd|^2 +
   T |qd| |qdd|)``; the whole change of the residual between ``N`` and ``2N`` steps (15 times the
   asymptotic error estimate, safe before the asymptotic regime too) and rounding come on top.
+* **A degenerate M** (singular or indefinite where the robot's is not, see :mod:`.degenerate`)
+  along a motion fails the check, naming the joint of the degenerate column or row.
 * **Inconclusive** (not a failure) when the motion leaves the velocity range the check can judge
-  (diverges), when M becomes singular along the way, when the model fails on a state of the
+  (diverges), when M becomes singular along the way where the robot's is too, when the model fails on a state of the
   check's own making, or when the error estimate stays above what could be detected.
 
 Written out rather than ``scipy.integrate``, whose import (about 0.4 s) would cost more than a
@@ -30,6 +32,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .degenerate import degenerate_mass
 from .models import DynamicsModel, ModelError
 from .states import ACCELERATION_SCALE
 
@@ -54,6 +57,19 @@ EPS = float(np.finfo(float).eps)
 
 class _Inconclusive(Exception):
     """The motion cannot be judged (the reason is the message)."""
+
+
+class _Degenerate(Exception):
+    """The model's M cannot be solved with along the motion where the robot's can: a finding.
+
+    Attributes:
+        value: the smallest singular value or eigenvalue of the model's M [SI].
+        margin: how far below the robot's a model within tolerance may be [SI].
+    """
+
+    def __init__(self, text: str, value: float, margin: float):
+        super().__init__(text)
+        self.value, self.margin = value, margin
 
 
 def _rk4(rhs: Callable[[float, np.ndarray], np.ndarray], y0: np.ndarray, duration: float, steps: int, vmax: np.ndarray):
@@ -91,6 +107,8 @@ def _motions(
     amplitude: np.ndarray,
     rtol: float,
     atol: float,
+    reference_mass: Callable[[np.ndarray], np.ndarray] | None = None,
+    names: list[str] | None = None,
 ) -> list[tuple[bool | None, str, float, float]]:
     """Motions from the rows of ``q0``, ``qd0`` (K, nv), integrated as one batch.
 
@@ -98,6 +116,8 @@ def _motions(
 
     Raises:
         _Inconclusive: when any motion cannot be judged (the caller then runs them one by one).
+        _Degenerate: when the model's M is singular or indefinite along a motion where the
+            robot's (``reference_mass``) is not (see :mod:`.degenerate`).
     """
     count, nv = q0.shape
     omega = 2 * np.pi / ENERGY_DURATION
@@ -121,10 +141,22 @@ def _motions(
                 raise np.linalg.LinAlgError
             qdd = np.linalg.solve(mm, force[..., None])[..., 0]
         except np.linalg.LinAlgError:
+            _judge_mass(mm, q, t)
             raise _Inconclusive(f"the model's M became singular along the motion (t = {t:.3g} s)") from None
         seen_tau = np.maximum.reduce([seen_tau, np.max(np.abs(tau - gravity), axis=1), np.max(np.abs(force), axis=1)])
         seen_mass = np.maximum(seen_mass, np.max(np.abs(mm), axis=(1, 2)))
         return np.concatenate([qd, qdd, np.einsum("ni,ni->n", tau - gravity, qd)[:, None]], axis=1)
+
+    def _judge_mass(mm: np.ndarray, q: np.ndarray, t: float) -> None:
+        """Raise :class:`_Degenerate` when the model's M fails where the robot's would not."""
+        if reference_mass is None:
+            return
+        mm_ref = reference_mass(q)
+        tol_m = rtol * float(np.max(np.abs(mm_ref))) + atol
+        found, _ = degenerate_mass(mm, mm_ref, tol_m, names, definite=True)
+        if found is not None:
+            state = np.round(q[found.index], 4).tolist()
+            raise _Degenerate(f"{found.text}, at t = {t:.3g} s, q = {state}", found.value, nv * tol_m)
 
     def kinetic(y: np.ndarray) -> np.ndarray:
         qd = y[:, nv : 2 * nv]
@@ -192,6 +224,8 @@ def energy_balance(
     rtol: float,
     atol: float,
     support: Callable[[np.ndarray], np.ndarray] | None = None,
+    reference_mass: Callable[[np.ndarray], np.ndarray] | None = None,
+    names: list[str] | None = None,
 ):
     """Energy balance of :data:`ENERGY_MOTIONS` motions of the model from the first states.
 
@@ -205,6 +239,10 @@ def energy_balance(
         atol: absolute tolerance [N m or N].
         support: Pinocchio's gravity torques [N m or N], (N, nv), as a function of positions (N, nv);
             ``None`` for zero gravity.
+        reference_mass: the robot's M [SI], (N, nv, nv), as a function of positions (N, nv): where
+            the model's M cannot be factored along a motion but the robot's can, the check fails
+            (naming the joint); ``None``: such a motion is inconclusive.
+        names: joint names in state order, for the messages.
 
     Returns:
         A :class:`~.structure.StructuralCheck` named ``energy_balance``.
@@ -215,15 +253,19 @@ def energy_balance(
     gen = np.random.default_rng(seed + 1)
     alphas = gen.normal(size=(count, q.shape[1])) * ACCELERATION_SCALE
     amplitudes = np.einsum("nij,nj->ni", mm_ref[:count], alphas)
+    extra = (reference_mass, names)
     try:  # all motions in one batch; one by one only when one of them cannot be judged
-        results = _motions(model, q[:count], qd[:count], support, amplitudes, rtol, atol)
-    except _Inconclusive:
+        results = _motions(model, q[:count], qd[:count], support, amplitudes, rtol, atol, *extra)
+    except (_Inconclusive, _Degenerate):
         results = []
         for i in range(count):
             try:
-                results += _motions(model, q[i : i + 1], qd[i : i + 1], support, amplitudes[i : i + 1], rtol, atol)
+                one = slice(i, i + 1)
+                results += _motions(model, q[one], qd[one], support, amplitudes[one], rtol, atol, *extra)
             except _Inconclusive as exc:
                 results.append((None, str(exc), float("nan"), float("nan")))
+            except _Degenerate as exc:
+                results.append((False, str(exc), exc.value, exc.margin))
     failed = [i for i, r in enumerate(results) if r[0] is False]
     passed = [i for i, r in enumerate(results) if r[0] is True]
     unclear = [i for i, r in enumerate(results) if r[0] is None]

@@ -28,9 +28,9 @@ from ..model.robot import Robot, load_robot
 from .blas import single_blas_thread
 from .detail import detail
 from .limits import check_gravity, check_rigid_body, check_samples
-from .models import DynamicsModel
+from .models import DynamicsModel, NonFiniteOutput
 from .reference import PinocchioReference
-from .results import BASE_TREATMENT, PARTS, JointResult, PartError, VerificationReport
+from .results import BASE_TREATMENT, PARTS, JointDetail, JointResult, PartError, VerificationReport
 from .states import sample_states
 from .structure import StructuralCheck, structural_checks
 
@@ -180,6 +180,9 @@ def _verify(
     scale = np.zeros(nv)
     max_abs = {p: np.zeros(nv) for p in (*PARTS, "total")}
     arg = {p: np.zeros(nv, dtype=int) for p in (*PARTS, "total")}
+    nonfinite = np.zeros(nv, dtype=int)  # per joint: states where the model gave NaN or inf
+    first_nonfinite = np.full(nv, -1)
+    finite_rows = np.ones(n, dtype=bool)
     # Pinocchio's batched RNEA releases the GIL: it runs in a worker thread while this one
     # evaluates the hand model on the same batch.
     with ThreadPoolExecutor(max_workers=1) as worker:
@@ -188,7 +191,8 @@ def _verify(
             q, qd, qdd = states.q[lo:hi], states.qd[lo:hi], states.qdd[lo:hi]
             pending = worker.submit(reference.terms, q, qd, qdd)
             try:
-                inertial, velocity, grav, total, nonsep = model.terms(q, qd, qdd)
+                with model.keeping_nonfinite():  # NaN on some states is a finding at those joints
+                    inertial, velocity, grav, total, nonsep = model.terms(q, qd, qdd)
             except BaseException:
                 wait([pending])  # the model's error is the one to report; the worker ends cleanly
                 raise
@@ -201,8 +205,15 @@ def _verify(
                 "nonseparable": nonsep,
                 "total": total - ref_total,
             }
+            bad = ~np.isfinite(total) | ~np.isfinite(inertial) | ~np.isfinite(velocity) | ~np.isfinite(grav)
+            if np.any(bad):
+                first = np.where(bad.any(axis=0), np.argmax(bad, axis=0) + lo, -1)
+                first_nonfinite = np.where(first_nonfinite < 0, first, first_nonfinite)
+                nonfinite += bad.sum(axis=0)
+                finite_rows[lo:hi] &= ~bad.any(axis=1)
             for part, diff in diffs.items():
                 absd = np.abs(diff)
+                absd[~np.isfinite(absd)] = np.inf
                 idx = np.argmax(absd, axis=0)
                 val = absd[idx, np.arange(nv)]
                 better = val > max_abs[part]
@@ -215,10 +226,14 @@ def _verify(
         m, s = float(max_abs[part][k]), float(scale[k])
         return PartError(m, m / s if s > 0 else m, int(arg[part][k]))
 
+    if not np.any(finite_rows):  # nothing to compare: the model's own error, as for one that raises
+        model.terms(states.q[:1], states.qd[:1], states.qdd[:1])
     parts = [{p: part_error(p, k) for p in PARTS} for k in range(nv)]
     scales = [float(s) for s in scale]
     passing = [all(parts[k][p].max_abs <= rtol * scales[k] + atol for p in PARTS) for k in range(nv)]
-    details = detail(model, reference, states, scales, passing, rtol, atol, diagnose)
+    # detail and structure on the states where the model is finite
+    good = states if np.all(finite_rows) else states.subset(np.flatnonzero(finite_rows))
+    details = _details(model, reference, good, scales, passing, rtol, atol, diagnose)
     joints = [
         JointResult(
             joint=k + 1,
@@ -232,12 +247,14 @@ def _verify(
             nonquadratic_max_abs=details[k].nonquadratic_max_abs,
             diagnosis=details[k].diagnosis,
             diagnosis_r2=details[k].diagnosis_r2,
+            nonfinite_states=int(nonfinite[k]),
+            nonfinite_state=int(first_nonfinite[k]),
         )
         for k in range(nv)
     ]
     checks: list[StructuralCheck] = []
     if structure or energy:
-        sub = states.subset(np.arange(min(STRUCTURE_STATES, len(states))))
+        sub = good.subset(np.arange(min(STRUCTURE_STATES, len(good))))
         checks = structural_checks(
             model,
             reference,
@@ -265,6 +282,23 @@ def _verify(
         base_note=(_base_note(pmodel) if given_reference is None else getattr(given_reference, "note", ""))
         + precision_note,
     )
+
+
+def _details(
+    model: DynamicsModel,
+    reference: Any,
+    states: Any,
+    scales: list[float],
+    passing: list[bool],
+    rtol: float,
+    atol: float,
+    diagnose: bool,
+) -> list[JointDetail]:
+    """:func:`~.detail.detail`, or no detail where the model is NaN at the detail's own evaluations."""
+    try:
+        return detail(model, reference, states, scales, passing, rtol, atol, diagnose)
+    except NonFiniteOutput:  # the joints already fail on the states where it is non-finite
+        return [JointDetail() for _ in scales]
 
 
 def require_moving_joints(robot: Robot) -> None:

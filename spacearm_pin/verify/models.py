@@ -82,6 +82,10 @@ class ModelError(SpacearmError):
         super().__init__(f"model {model}: {problem}")
 
 
+class NonFiniteOutput(ModelError):
+    """A hand model returned NaN or inf (a wrong model, reported as a finding where the harness can)."""
+
+
 def _fmt_state(*arrays: Array) -> str:
     """``q=[...] qd=[...] qdd=[...]`` for as many of the three as given."""
     return " ".join(
@@ -179,6 +183,20 @@ class DynamicsModel:
         self._structured = None if structured is None else StructuredParts.of(structured)
         self._coriolis = coriolis
         self._gravity = gravity
+        self._keep_nonfinite = False
+
+    @contextlib.contextmanager
+    def keeping_nonfinite(self) -> Iterator[None]:
+        """Within the block, NaN and inf from the model are returned as they are, not raised.
+
+        The harness compares under it, so that a model NaN on some states fails at the joints
+        concerned (naming the first such state) instead of ending the verification.
+        """
+        old, self._keep_nonfinite = self._keep_nonfinite, True
+        try:
+            yield
+        finally:
+            self._keep_nonfinite = old
 
     # -- evaluation with checks ---------------------------------------------------------
     def _check(self, out: Any, shape: tuple[int, ...], where: str) -> Array:
@@ -198,7 +216,9 @@ class DynamicsModel:
         if arr.shape != shape:
             raise ModelError(self.name, f"returned shape {arr.shape} {where}, expected {shape}")
         if not np.all(np.isfinite(arr)):
-            raise ModelError(self.name, f"returned a non-finite value (NaN or inf) {where}")
+            if self._keep_nonfinite:
+                return arr
+            raise NonFiniteOutput(self.name, f"returned a non-finite value (NaN or inf) {where}")
         return arr
 
     def _call(self, fn: Callable[..., Any], *args: Any, where: object) -> Any:
@@ -217,7 +237,7 @@ class DynamicsModel:
             try:
                 good = _kind(value) in REAL_KINDS
                 arr = np.asarray(value, dtype=float)
-                good = good and arr.shape == shape and bool(np.isfinite(arr).all())
+                good = good and arr.shape == shape and (self._keep_nonfinite or bool(np.isfinite(arr).all()))
             except KeyboardInterrupt:
                 raise
             except BaseException:  # _check below says what is wrong

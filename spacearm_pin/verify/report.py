@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .results import PARTS, JointResult, VerificationReport
+from .results import BASE_TREATMENT, PARTS, JointResult, VerificationReport
 
 
 def _cell(text: object) -> str:
@@ -49,6 +49,8 @@ def report_to_dict(report: VerificationReport) -> dict[str, Any]:
             for t in jr.diagnosis
         ]
         entry["diagnosis_r2"] = jr.diagnosis_r2
+        entry["nonfinite_states"] = jr.nonfinite_states
+        entry["first_nonfinite_state"] = report.states.state(jr.nonfinite_state) if jr.nonfinite_state >= 0 else None
         per_joint.append(entry)
     return {
         "pass": report.passed,
@@ -89,6 +91,11 @@ def _joint_lines(report: VerificationReport, jr: JointResult) -> list[str]:
     if not jr.ok:
         part = jr.worst_part
         lines.append(f"    worst: {part} part, at {_state_text(report, jr.parts[part].state)}")
+        if jr.nonfinite_states:
+            lines.append(
+                f"    the model's tau{jr.joint} is NaN or inf on {jr.nonfinite_states} of {len(report.states)} "
+                f"states, first at {_state_text(report, jr.nonfinite_state)}"
+            )
         bad_pairs = sorted(((e, p) for p, e in jr.pairs.items()), reverse=True)[:3]
         if part == "velocity":
             lines.append("    velocity pairs: " + ", ".join(f"{_pair_name(p)} {e:.3g}" for e, p in bad_pairs))
@@ -104,6 +111,15 @@ def _joint_lines(report: VerificationReport, jr: JointResult) -> list[str]:
     return lines
 
 
+def _gravity_hint(report: VerificationReport) -> str:
+    """What zero gravity means, for the base of the report: a hint only where ``--gravity`` is accepted."""
+    if any(report.gravity):
+        return ""
+    if report.base != BASE_TREATMENT:  # the free satellite is in orbit: the CLI refuses --gravity
+        return " (zero: the free satellite is in orbit; no gravity terms to check)"
+    return " (zero: pass --gravity GX,GY,GZ to check gravity terms)"
+
+
 def report_to_text(report: VerificationReport) -> str:
     """Terminal text of a report."""
     verdict = "PASS" if report.passed else "FAIL"
@@ -112,8 +128,7 @@ def report_to_text(report: VerificationReport) -> str:
         f"+ {len(report.states) - report.samples} probes (seed {report.states.seed}), rtol {report.rtol:g}, "
         f"atol {report.atol:g}",
         f"  base: {report.base}" + (f"; {report.base_note}" if report.base_note else ""),
-        f"  gravity: {report.gravity} m/s^2"
-        + ("" if any(report.gravity) else " (zero: pass --gravity GX,GY,GZ to check gravity terms)"),
+        f"  gravity: {report.gravity} m/s^2" + _gravity_hint(report),
         "  errors: max abs [N m or N] (relative to the joint's largest reference torque); "
         "residual = model - reference (Pinocchio)",
     ]

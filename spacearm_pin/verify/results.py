@@ -74,6 +74,9 @@ class JointResult:
             on the detail states (zero for a model quadratic in the velocities).
         diagnosis: ranked hint terms, empty when the joint passes.
         diagnosis_r2: share of the joint's residual the hint explains.
+        nonfinite_states: states where the model's torque at this joint was NaN or inf (each
+            counts as an infinite error: the joint fails).
+        nonfinite_state: index of the first of them, -1 when there is none.
     """
 
     joint: int
@@ -87,6 +90,8 @@ class JointResult:
     nonquadratic_max_abs: float = 0.0
     diagnosis: list[Term] = field(default_factory=list)
     diagnosis_r2: float | None = None
+    nonfinite_states: int = 0
+    nonfinite_state: int = -1
 
     @property
     def worst_part(self) -> str:

@@ -21,8 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .degenerate import degenerate_mass
 from .energy import energy_balance
-from .models import DynamicsModel
+from .models import DynamicsModel, NonFiniteOutput
 from .reference import PinocchioReference
 from .states import StateSet
 
@@ -114,10 +115,26 @@ def structural_checks(
     mm_ref = reference.mass_matrix(q)
     checks: list[StructuralCheck] = []
     if static:
-        checks += _static_checks(model, reference, q, qd, mm_ref, seed, rtol, atol, joint_names)
+        try:
+            checks += _static_checks(model, reference, q, qd, mm_ref, seed, rtol, atol, joint_names)
+        except NonFiniteOutput as exc:  # NaN at the unit velocities or accelerations of the checks
+            checks.append(StructuralCheck("model_finite", False, float("nan"), 0.0, exc.problem))
     if energy:
         support = None if reference.zero_gravity else reference.gravity
-        checks.append(energy_balance(model, q, qd, mm_ref, seed=seed, rtol=rtol, atol=atol, support=support))
+        checks.append(
+            energy_balance(
+                model,
+                q,
+                qd,
+                mm_ref,
+                seed=seed,
+                rtol=rtol,
+                atol=atol,
+                support=support,
+                reference_mass=reference.mass_matrix,
+                names=joint_names,
+            )
+        )
     return checks
 
 
@@ -168,7 +185,7 @@ def _static_checks(
     )
     gen = np.random.default_rng(seed)
     tau = gen.normal(size=q.shape) * np.max(np.abs(mm_ref), axis=(1, 2))[:, None] + h_ref
-    checks.append(_forward_dynamics(mm, mm_ref, h, tau, q, qd, reference, tol_m, rtol, atol))
+    checks.append(_forward_dynamics(mm, mm_ref, h, tau, q, qd, reference, tol_m, rtol, atol, joint_names))
     return checks
 
 
@@ -282,12 +299,14 @@ def _forward_dynamics(
     tol_m: float,
     rtol: float,
     atol: float,
+    names: list[str] | None = None,
 ) -> StructuralCheck:
     """``M^-1 (tau - h)`` of the model against ABA, per state, with the error a model within tolerance may have.
 
     With ``|dM| <= tol_m`` per entry and ``|dh| <= tol_tau``, the accelerations of such a model differ
     from the true ones by at most ``||M^-1|| (nv tol_m |qdd| + sqrt(nv) tol_tau)`` (first order), plus
-    rounding of both solves, about ``cond(M) eps |qdd|``.
+    rounding of both solves, about ``cond(M) eps |qdd|``. A model's M that cannot be solved with
+    where the robot's can (see :mod:`.degenerate`) fails the check, naming the joint.
     """
     name = "forward_dynamics_vs_aba"
     nv = q.shape[1]
@@ -295,17 +314,10 @@ def _forward_dynamics(
     eig_ref = np.linalg.eigvalsh(mm_ref)
     cond = eig_ref[:, -1] / np.maximum(eig_ref[:, 0], np.finfo(float).tiny)
     usable = cond < MAX_CONDITION
-    eig = np.linalg.eigvalsh(0.5 * (mm + np.swapaxes(mm, 1, 2)))
-    solvable = np.abs(eig[:, 0]) > ROUNDING_FACTOR * nv * EPS * np.abs(eig[:, -1]) + np.finfo(float).tiny
-    if not np.all(solvable[usable]):
-        i = int(np.flatnonzero(usable & ~solvable)[0])
-        return StructuralCheck(
-            name,
-            None,
-            float("nan"),
-            0.0,
-            f"inconclusive: the model's M is singular at {_state(q[i])} (see mass_matrix_positive_definite)",
-        )
+    found, unclear = degenerate_mass(mm, mm_ref, tol_m, names)
+    if found is not None:  # a model within tolerance could not be singular there
+        return StructuralCheck(name, False, found.value, nv * tol_m, f"{found.text}, at {_state(q[found.index])}")
+    usable &= ~unclear
     if not np.any(usable):
         return StructuralCheck(
             name, None, float("nan"), 0.0, f"inconclusive: M is ill-conditioned (cond > {MAX_CONDITION:g}) everywhere"
