@@ -94,7 +94,7 @@ class RobotNotFoundError(SpacearmError):
         close = difflib.get_close_matches(name, self.available, n=3, cutoff=0.5)
         guess = f"did you mean {', '.join(close)}? " if close else "no close name "
         examples = ", ".join(n for n in ("ur5", "panda", "talos") if n in self.available and n not in close)
-        listing = "python -c 'import spacearm_pin; print(spacearm_pin.robot_names())'"
+        listing = "spacearm info --list-robots"
         super().__init__(
             f"unknown robot {name!r} in example-robot-data; {guess}({len(self.available)} available"
             f"{', e.g. ' + examples if examples else ''}; list them with {listing})"

@@ -319,6 +319,6 @@ def test_plan_defaults_do_not_count_as_given(tmp_path):
 
 def test_a_wrong_robot_name_suggests_the_closest_in_a_short_line(tmp_path):
     line = _refused(tmp_path, ["info", "--robot", "talos_ful"], "did you mean talos_full_v2")
-    assert len(line) < 300 and "spacearm_pin.robot_names()" in line, line
+    assert len(line) < 300 and "spacearm info --list-robots" in line, line
     line = _refused(tmp_path, ["info", "--robot", "zzzzzzzz"], "no close name")
     assert len(line) < 300, line

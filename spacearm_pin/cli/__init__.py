@@ -51,7 +51,19 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = _NEGATIVE_NUMBERS
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        raise UsageError(f"{self.prog}: {message} (see '{self.prog} --help')")
+        # main prints "spacearm: error: ": only a subcommand's name is added ("verify: ...")
+        command = self.prog.partition(" ")[2]
+        raise UsageError(f"{command + ': ' if command else ''}{message} (see '{self.prog} --help')")
+
+
+def _version() -> str:
+    """The installed package's version (its metadata), or ``unknown`` when it is not installed."""
+    import importlib.metadata
+
+    try:
+        return importlib.metadata.version("spacearm_pin")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown (not installed)"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -61,10 +73,14 @@ def build_parser() -> argparse.ArgumentParser:
         description="Pinocchio-based verification toolkit for the 3-DOF space manipulator "
         "of Wang et al. (2019) and any URDF.",
     )
+    parser.add_argument("--version", action="version", version=f"spacearm {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     info = sub.add_parser("info", help="describe a URDF: joints, links, totals, inertia checks")
     add_urdf_options(info)
     info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.add_argument(
+        "--list-robots", action="store_true", help="list the robots of example-robot-data (names for --robot)"
+    )
     info.set_defaults(func=cmd_info)
 
     from ..verify.options import parse_checks, parse_seed

@@ -21,10 +21,28 @@ def cmd_info(args: argparse.Namespace) -> int:
     from ..finite import quiet_floating_point
     from ..model.info import format_info, robot_info
 
+    if args.list_robots:
+        return _list_robots(args)
     with quiet_floating_point():
         info = robot_info(resolve_urdf(args))
     print(json.dumps(info, indent=2) if args.json else format_info(info))
     return 0 if info["parsers_agree"] else 1
+
+
+def _list_robots(args: argparse.Namespace) -> int:
+    """``spacearm info --list-robots``: the names ``--robot`` accepts, one a line (``--json``: a list)."""
+    from ..model.robots import robot_names
+
+    given = "--urdf" if args.urdf is not None else "--robot" if args.robot is not None else None
+    if given:
+        raise UsageError(f"--list-robots with {given}: expected one of them (the list is of all robots)")
+    names = robot_names()
+    if not names:
+        raise UsageError(
+            "--list-robots: example-robot-data is not installed; expected it (pip install example-robot-data)"
+        )
+    print(json.dumps(names) if args.json else "\n".join(names))
+    return 0
 
 
 class _Progress:

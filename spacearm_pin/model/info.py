@@ -11,6 +11,7 @@ from .crosscheck import crosscheck_parsers
 from .inertia import check_inertias, rms_extent
 from .params import read_urdf_params
 from .urdf_checks import JOINT_DOF
+from .urdf_numbers import urdf_numbers
 
 
 def _num(x: float | None) -> float | None:
@@ -30,11 +31,15 @@ def robot_info(urdf: str | Path | None = None) -> dict[str, Any]:
         m, N m, N, rad/s, m/s]), ``links`` (mass [kg], CoM [m] and inertia [kg m^2] in the
         link frame, RMS mass extent [m]), ``total_mass_kg``, ``moving_mass_kg`` (without the
         root link and the links fixed to it: the arm without its satellite), ``total_length_m``,
-        ``inertia_warnings`` (strings, each naming its link), ``parsers_agree`` and
+        ``inertia_warnings`` (strings, each naming its link),
+        the URDF's own numbers a derivation starts from (``origin_rpy_rad`` and ``urdf_axis`` of
+        each joint; ``inertial_origin_rpy_rad`` and ``urdf_inertia_kg_m2``, the six values of
+        ``<inertia>`` in the axes of the inertial frame, of each link), ``parsers_agree`` and
         ``parser_mismatches``, and ``gravity_m_s2`` (zero: the toolkit's default).
     """
     params = read_urdf_params(urdf)
     cross = crosscheck_parsers(params)
+    written_joints, written_links = urdf_numbers(params.path)
     joints = [
         {
             "name": j.name,
@@ -42,7 +47,9 @@ def robot_info(urdf: str | Path | None = None) -> dict[str, Any]:
             "parent": j.parent,
             "child": j.child,
             "origin_xyz_m": [float(x) for x in j.origin[:3, 3]],
+            "origin_rpy_rad": written_joints[j.name].origin.rpy,
             "axis": [float(x) for x in j.axis],
+            "urdf_axis": written_joints[j.name].axis,
             "lower": _num(j.lower),
             "upper": _num(j.upper),
             "effort": _num(j.effort),
@@ -57,6 +64,8 @@ def robot_info(urdf: str | Path | None = None) -> dict[str, Any]:
             "com_m": [float(x) for x in link.com],
             "inertia_kg_m2": [[float(x) for x in row] for row in link.inertia],
             "rms_extent_m": [_num(x) for x in rms_extent(link)],
+            "inertial_origin_rpy_rad": written_links[link.name].origin.rpy,
+            "urdf_inertia_kg_m2": written_links[link.name].inertia,
         }
         for link in params.links.values()
     ]
@@ -77,31 +86,56 @@ def robot_info(urdf: str | Path | None = None) -> dict[str, Any]:
     }
 
 
-def _fmt(x: float | None, unit: str = "") -> str:
-    return "-" if x is None else f"{x:.6g}{unit}"
+def _r(x: float | None) -> str:
+    """A number as in the URDF: the shortest text that reads back as the same float (``-`` for none)."""
+    return "-" if x is None else repr(float(x))
+
+
+def _vec(values: list[float]) -> str:
+    return "(" + ", ".join(_r(v) for v in values) + ")"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    """Left-aligned columns two spaces apart, as wide as their widest cell."""
+    widths = [max(len(r[c]) for r in [header, *rows]) for c in range(len(header))]
+    return ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in [header, *rows]]
 
 
 def format_info(info: dict[str, Any]) -> str:
-    """Render :func:`robot_info` as text for a terminal."""
+    """Render :func:`robot_info` as text for a terminal: every URDF number as written (``repr``)."""
     dof = f"{info['dof']} degree{'' if info['dof'] == 1 else 's'} of freedom"
     lines = [f"robot {info['robot']}  ({info['urdf']})", dof, ""]
-    lines.append(f"{'joint':<24}{'type':<12}{'axis':<22}{'lower':>10}{'upper':>10}{'effort':>10}{'velocity':>10}")
-    for j in info["joints"]:
-        axis = "(" + ", ".join(f"{a:g}" for a in j["axis"]) + ")" if j["type"] != "fixed" else "-"
-        lines.append(
-            f"{j['name']:<24}{j['type']:<12}{axis:<22}{_fmt(j['lower']):>10}{_fmt(j['upper']):>10}"
-            f"{_fmt(j['effort']):>10}{_fmt(j['velocity']):>10}"
-        )
-    lines += [
-        "",
-        f"{'link':<24}{'mass [kg]':>10}  {'CoM [m]':<34} {'Ixx Iyy Izz [kg m^2]':<34} {'Ixy Ixz Iyz'}",
-    ]
-    for link in info["links"]:
-        inertia = np.asarray(link["inertia_kg_m2"])
-        com = "(" + ", ".join(f"{c:.4g}" for c in link["com_m"]) + ")"
-        diag = " ".join(f"{v:.6g}" for v in np.diag(inertia))
-        off = " ".join(f"{v:.3g}" for v in (inertia[0, 1], inertia[0, 2], inertia[1, 2]))
-        lines.append(f"{link['name']:<24}{link['mass_kg']:>10.6g}  {com:<34} {diag:<34} {off}")
+    lines += _table(
+        ["joint", "type", "axis", "lower", "upper", "effort", "velocity"],
+        [
+            [j["name"], j["type"], _vec(j["urdf_axis"]) if j["type"] != "fixed" else "-"]
+            + [_r(j[k]) for k in ("lower", "upper", "effort", "velocity")]
+            for j in info["joints"]
+        ],
+    )
+    lines += ["", "joint origins (the child frame in the parent link's frame, as in the URDF):"]
+    lines += _table(
+        ["joint", "parent -> child", "xyz [m]", "rpy [rad]"],
+        [
+            [j["name"], f"{j['parent']} -> {j['child']}", _vec(j["origin_xyz_m"]), _vec(j["origin_rpy_rad"])]
+            for j in info["joints"]
+        ],
+    )
+    lines += ["", "links (inertia about the CoM, in the axes of the inertial frame rotated by its rpy):"]
+    lines += _table(
+        ["link", "mass [kg]", "CoM xyz [m]", "inertial rpy [rad]", "ixx iyy izz [kg m^2]", "ixy ixz iyz [kg m^2]"],
+        [
+            [
+                link["name"],
+                _r(link["mass_kg"]),
+                _vec(link["com_m"]),
+                _vec(link["inertial_origin_rpy_rad"]),
+                " ".join(_r(link["urdf_inertia_kg_m2"][k]) for k in ("ixx", "iyy", "izz")),
+                " ".join(_r(link["urdf_inertia_kg_m2"][k]) for k in ("ixy", "ixz", "iyz")),
+            ]
+            for link in info["links"]
+        ],
+    )
     lines += [
         "",
         f"total mass   {info['total_mass_kg']:.6g} kg ({info['moving_mass_kg']:.6g} kg moved by the joints: "
