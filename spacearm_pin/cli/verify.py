@@ -29,6 +29,10 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0 if info["parsers_agree"] else 1
 
 
+#: Width [characters] of verify's text when the output is not a terminal and $COLUMNS is not set.
+TEXT_WIDTH = 100
+
+
 def _list_robots(args: argparse.Namespace) -> int:
     """``spacearm info --list-robots``: the names ``--robot`` accepts, one a line (``--json``: a list)."""
     from ..model.robots import robot_names
@@ -133,5 +137,10 @@ def cmd_verify(args: argparse.Namespace) -> int:
                 report = dataclasses.replace(report, structural=[*report.structural, check])
     if report_path:
         write_text_atomic(report_path, report_to_markdown(report))
-    print(json.dumps(report_to_dict(report), indent=2) if args.json else report_to_text(report))
+    if args.json:
+        print(json.dumps(report_to_dict(report), indent=2))
+    else:  # wrapped at the terminal's width ($COLUMNS first; 100 when not a terminal)
+        import shutil
+
+        print(report_to_text(report, width=shutil.get_terminal_size((TEXT_WIDTH, 24)).columns))
     return 0 if report.passed else 1

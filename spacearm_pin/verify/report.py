@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+import textwrap
 from typing import Any
 
 from .results import BASE_TREATMENT, PARTS, JointResult, VerificationReport
@@ -120,8 +122,45 @@ def _gravity_hint(report: VerificationReport) -> str:
     return " (zero: pass --gravity GX,GY,GZ to check gravity terms)"
 
 
-def report_to_text(report: VerificationReport) -> str:
-    """Terminal text of a report."""
+#: Narrowest width [characters] the text is wrapped to.
+MIN_TEXT_WIDTH = 60
+#: Where a structural check's continuation lines start (after its status column).
+_STATUS_LINE = re.compile(r"^    (ok|FAIL|inconclusive|n/a) +")
+#: A sign between spaces, before a term.
+_SIGN = re.compile(r"(?<= )([+-]) (?=\S)")
+
+
+def wrap_text(text: str, width: int) -> str:
+    """Wrap each line at ``width`` (at least :data:`MIN_TEXT_WIDTH`) characters, at spaces only.
+
+    Continuation lines are indented 4 more than their line (a structural check's, under its
+    detail, after the status column), so that the report stays readable on a narrow terminal; a
+    single token longer than the width (a long path) is kept whole.
+    """
+    width = max(MIN_TEXT_WIDTH, width)
+    out = []
+    for line in text.split("\n"):
+        if len(line) <= width:
+            out.append(line)
+            continue
+        indent = len(line) - len(line.lstrip(" "))
+        status = _STATUS_LINE.match(line)
+        hang = status.end() if status else indent + 4
+        glued = _SIGN.sub("\\1\0", line[indent:])  # a sign stays with its term ("- 0.004·sin(q2)")
+        wrapped = textwrap.wrap(
+            glued,
+            width,
+            initial_indent=" " * indent,
+            subsequent_indent=" " * hang,
+            break_long_words=False,
+            break_on_hyphens=False,
+        )
+        out += [w.replace("\0", " ") for w in wrapped]
+    return "\n".join(out)
+
+
+def report_to_text(report: VerificationReport, width: int | None = None) -> str:
+    """Terminal text of a report, wrapped at ``width`` characters when given (see :func:`wrap_text`)."""
     verdict = "PASS" if report.passed else "FAIL"
     lines = [
         f"{verdict}: model {report.model} vs Pinocchio on {report.urdf.name}: {report.samples} random states "
@@ -139,7 +178,8 @@ def report_to_text(report: VerificationReport) -> str:
         for c in report.structural:
             lines.append(f"    {_status(c.passed, c.detail):<12} {c.name}: {c.detail.removeprefix('inconclusive: ')}")
     lines.append(f"  ({report.seconds:.2f} s)")
-    return "\n".join(lines)
+    text = "\n".join(lines)
+    return text if width is None else wrap_text(text, width)
 
 
 def report_to_markdown(report: VerificationReport) -> str:

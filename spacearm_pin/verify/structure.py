@@ -336,7 +336,7 @@ def _forward_dynamics(
         bool(ratio[worst] <= 1.0),
         float(err[worst]),
         float(tol[worst]),
-        f"|M^-1 (tau - h) - ABA| = {err[worst]:.3g} [rad/s^2 or m/s^2] at worst against a tolerance of "
-        f"{tol[worst]:.3g} "
+        f"|M^-1 (tau - h) - ABA| up to {float(np.max(err)):.3g} [rad/s^2 or m/s^2]; worst against its tolerance: "
+        f"{err[worst]:.3g} against {tol[worst]:.3g} "
         f"(|qdd| {size[worst]:.3g}, cond(M) {cond[idx][worst]:.3g}){skipped}",
     )
