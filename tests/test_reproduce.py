@@ -351,3 +351,139 @@ def test_a_page_on_standard_output_sends_the_verdicts_to_stderr(tmp_path, monkey
     with open(target, "w") as redirected:
         monkeypatch.setattr(sys, "stdout", redirected)
         assert is_stdout(str(target)) and not is_stdout(str(other)) and not is_stdout(str(tmp_path / "none"))
+
+
+#: The README's claim table, verdict by verdict (16 claims).
+README_VERDICTS = {
+    "table1-totals": "confirmed",
+    "table2-inertia": "refuted",
+    "eq5": "refuted",
+    "eq6": "confirmed with caveats",
+    "eq8": "confirmed with caveats",
+    "eq7": "refuted",
+    "2.1.1": "confirmed with caveats",
+    "2.1.2": "confirmed with caveats",
+    "2.1.3": "confirmed",
+    "2.1-validates-model": "refuted",
+    "2.2": "refuted",
+    "3.3-linear": "confirmed",
+    "3.3-bisection": "confirmed",
+    "3.3-bisection-better": "confirmed with caveats",
+    "ours-smooth": "confirmed",
+    "fixed-base": "refuted",
+}
+
+
+def _printed(value: float, shown: str) -> bool:
+    """``value`` rounds to ``shown`` at the precision ``shown`` is printed with (``1.8e3``, ``0.025``, ``805``)."""
+    mantissa, _, exponent = shown.lower().partition("e")
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    return round(value / 10.0 ** int(exponent or 0), decimals) == float(mantissa)
+
+
+def test_every_verdict_and_number_of_the_readme_claim_table(report):
+    """Each row of the README's table: its verdict, and its numbers at the precision printed there."""
+    from .cases import PAPER
+    from .paper_equations import kinetic_energy_eq5
+
+    claims = {c["id"]: c for c in report["claims"]}
+    assert {k: c["verdict"] for k, c in claims.items()} == README_VERDICTS
+
+    def numbers(claim_id):
+        return claims[claim_id]["numbers"]
+
+    # table 1 against table 2 (typed from the paper): 237.5 kg, 3000 mm
+    assert numbers("table1-totals")["arm_mass_kg"] == pytest.approx(sum(PAPER.masses))
+    assert round(1000 * numbers("table1-totals")["total_length_m"]) == round(1000 * sum(PAPER.lengths)) == 3000
+    (violation,) = numbers("table2-inertia")["violations"]
+    assert "link1" in violation and "0.132 + 0.132 = 0.264 < 0.7654" in violation
+    # eq. (5): up to 45 % off (the figure: 44.9 %), against eq. (5) re-typed and Pinocchio on the same states
+    import pinocchio as pin
+
+    from spacearm_pin import load_robot
+
+    arm = load_robot(with_visuals=False).model
+    data = arm.createData()
+    gen = np.random.default_rng(0)
+    q = gen.uniform(-np.pi / 2, np.pi / 2, size=(500, 3))
+    v = gen.uniform(-2, 2, size=(500, 3))
+    kinetic = np.array([pin.computeKineticEnergy(arm, data, q[i], v[i]) for i in range(len(q))])
+    independent = float(np.max(np.abs(kinetic_energy_eq5(q, v) - kinetic) / kinetic))
+    assert numbers("eq5")["max_rel_error"] == pytest.approx(independent, rel=1e-5)
+    assert _printed(100 * independent, "45") and _printed(100 * independent, "44.9")
+    # eqs. (6), (8): right up to the scalar I (<= 0.018 N m); eq. (7): 1.8e3 N m, pairs 805, 296, 394
+    assert _printed(numbers("eq6")["velocity_max_abs_Nm"], "0.018") and numbers("eq8")["velocity_max_abs_Nm"] < 0.018
+    eq7 = numbers("eq7")
+    assert _printed(eq7["velocity_max_abs_Nm"], "1.8e3") and _printed(eq7["inertial_max_abs_Nm"] + 1, "1")
+    pairs = eq7["velocity_pairs_max_abs_Nm"]
+    assert [_printed(pairs[p], s) for p, s in (("qd1*qd1", "805"), ("qd2*qd3", "296"), ("qd3*qd3", "394"))] == [
+        True
+    ] * 3
+    # 2.1.1: from the zero pose theta2, theta3 stay; from (0, 0.5, -0.6) they move by -0.025, 0.071 rad
+    one = numbers("2.1.1")
+    assert one["zero"]["delta_q_rad"][1:] == [0.0, 0.0] and one["nonzero"]["q0_rad"] == [0.0, 0.5, -0.6]
+    assert _printed(one["nonzero"]["delta_q_rad"][1], "-0.025") and _printed(one["nonzero"]["delta_q_rad"][2], "0.071")
+    # 2.1.2: theta3 2.9 times as far as theta2, the other way; qd1 from 0.05 rad/s changes by 13 %
+    two = numbers("2.1.2")
+    dq = two["zero"]["delta_q_rad"]
+    assert (
+        dq[0] == 0.0
+        and dq[2] < 0 < dq[1]
+        and _printed(-dq[2] / dq[1], "2.9")
+        and _printed(two["ratio_theta3_theta2"], "2.9")
+    )
+    assert _printed(100 * two["qd1_relative_change_spinning"], "13")
+    # 2.1.3: link 3 0.80 rad against link 2 -0.23 rad, theta1 unchanged
+    three = numbers("2.1.3")["zero"]["delta_q_rad"]
+    assert three[0] == 0.0 and _printed(three[2], "0.80") and _printed(three[1], "-0.23")
+    # sec. 2.1 with eq. (7): the angles differ by up to 0.2 rad
+    assert _printed(max(numbers("2.1-validates-model").values()), "0.2")
+    # 2.2: within 5 µm under the RNEA torques, 0.78 m off under eqs. (6)-(8)
+    quintic = numbers("2.2")["quintic"]
+    assert _printed(1e6 * quintic["final_error_m_rnea_torques"], "5") and _printed(
+        quintic["final_error_m_paper_torques"], "0.78"
+    )
+    # 3.3, the paper's example (0,0,0) -> (10,10,10): the line's last of 100 points L/101 from the goal, bisection's
+    # halvings reach xi = 0.1 after 8 points at L/2^8; the goal is 14.4 m beyond the shoulder's reach
+    length = float(np.linalg.norm([10.0, 10.0, 10.0]))
+    assert numbers("3.3-linear")["count"] == 100 and numbers("3.3-linear")["final_error"] == pytest.approx(
+        length / 101, rel=1e-5
+    )
+    assert _printed(numbers("3.3-linear")["final_error"], "0.1715") and _printed(
+        numbers("3.3-linear")["final_error"], "0.17"
+    )
+    halvings = next(n for n in range(1, 64) if length / 2**n <= 0.1)
+    assert numbers("3.3-bisection")["count"] == halvings == 8
+    assert numbers("3.3-bisection")["final_error"] == pytest.approx(length / 2**8, rel=1e-5)
+    assert _printed(numbers("3.3-bisection")["final_error"], "0.0677")
+    l1, l2, l3 = PAPER.lengths
+    beyond = float(np.hypot(np.hypot(10.0, 10.0) - l1, 10.0)) - (l2 + l3)
+    assert _printed(beyond, "14.4") and "14.4 m beyond" in claims["3.3-bisection-better"]["evidence"]
+    rows = {r["label"]: r for r in numbers("3.3-bisection-better")["comparison"]}
+    line, bisection, smooth = rows["linear, 0.3 m/s"], rows["bisection, 0.3 m/s"], rows["smooth (ours)"]
+    assert _printed(rows["bisection, 1 s/point"]["peak_tip_speed_m_s"], "1.1") and PAPER.tip_speed_max == 0.3
+    assert _printed(bisection["capture_time_s"], "7.03") and _printed(line["capture_time_s"], "6.84")
+    over = numbers("3.3-bisection-better")["over_effort_limits"]
+    assert [[j, round(p), lim] for j, p, lim in over["linear, 0.3 m/s"]] == [[2, 2991, 2700.0]]
+    assert sorted([j, round(p), lim] for j, p, lim in over["bisection, 0.3 m/s"]) == [
+        [1, 3593, 3000.0],
+        [2, 2951, 2700.0],
+    ]
+    # ours: capture 5.04 s, peak torque 150 N m, peak power 40 W (line 1027, bisection 189)
+    assert _printed(smooth["capture_time_s"], "5.04") and _printed(smooth["peak_torque_Nm"], "150")
+    assert _printed(smooth["peak_power_W"], "40") and _printed(line["peak_power_W"], "1027")
+    assert _printed(bisection["peak_power_W"], "189") and smooth["peak_tip_speed_m_s"] <= 0.3
+    assert smooth["capture_time_s"] < min(line["capture_time_s"], bisection["capture_time_s"])
+    # the fixed base: the satellite turns 6.6 to 9.5 deg, the tool misses by 0.36 to 0.52 m; capture within
+    # +-50 mm needs 28 t (sec. 2.2) to 59 t (line) or more; tracked in the inertial frame: 2e-11 m
+    fixed = numbers("fixed-base")
+    turns = [math.degrees(m["max_rotation_rad"]) for m in fixed["default"].values()]
+    misses = [m["miss_m"] for m in fixed["default"].values()]
+    assert _printed(min(turns), "6.6") and _printed(max(turns), "9.5")
+    assert _printed(min(misses), "0.36") and _printed(max(misses), "0.52")
+    smallest = fixed["smallest_mass_kg"]
+    assert math.ceil(smallest["sec. 2.2 quintic"] / 1000) == 28 and math.ceil(smallest["linear, 0.3 m/s"] / 1000) == 59
+    assert (
+        min(smallest.values()) == smallest["sec. 2.2 quintic"] and max(smallest.values()) == smallest["linear, 0.3 m/s"]
+    )
+    assert _printed(fixed["tracked_inertial"]["miss_m"], "2e-11")
