@@ -244,7 +244,7 @@ def test_all_outputs_or_none(work, devices):
     assert_unchanged(before, work)
 
 
-@pytest.mark.skipif(not IS_ROOT, reason="root bypasses permission bits; this case needs an ordinary user")
+@pytest.mark.skipif(not IS_ROOT, reason="needs root: checks that root, who bypasses permission bits, writes there")
 def test_read_only_folder_as_root_is_written(work):
     # as root a mode-0555 folder is writable (as for every program): the write succeeds, nothing is left
     os.chmod(work / "sub", 0o555)
@@ -256,15 +256,60 @@ def test_read_only_folder_as_root_is_written(work):
     assert_no_temporaries(work)
 
 
-@pytest.mark.skipif(IS_ROOT, reason="root bypasses permission bits; tested with a read-only mount instead")
-def test_read_only_folder_is_one_line(work):
+#: What lets root ignore permission bits: dropped from the child's bounding set when the tests run as root.
+BYPASS_CAPABILITIES = "-dac_override,-dac_read_search,-fowner"
+
+
+@pytest.fixture
+def user_work(work):
+    """``(folder, run)``: the work folder and a runner of the CLI subject to permission bits.
+
+    Root bypasses permission bits through three capabilities; as root the CLI runs in a child
+    without them (``setpriv --bounding-set``; uid 0 stays, so the interpreter under /root stays
+    readable, and the folder's mode bits decide as they do for an ordinary user). As an ordinary
+    user, the test's own runner.
+    """
+    if not IS_ROOT:
+        yield work, run_cli
+        return
+    import shutil
+
+    from .hostile import _command, _env
+
+    setpriv = shutil.which("setpriv")
+    prefix = [setpriv or "setpriv", f"--bounding-set={BYPASS_CAPABILITIES}", "--"]
+    probe = work / "probe"
+    probe.mkdir(mode=0o555)
+    try:
+        tried = subprocess.run(
+            [*prefix, sys.executable, "-c", f"open({str(probe / 'x')!r}, 'w')"], capture_output=True, text=True
+        ) if setpriv else None  # fmt: skip
+    finally:
+        os.chmod(probe, 0o755)
+        shutil.rmtree(probe)
+    if tried is None or "PermissionError" not in tried.stderr:
+        why = "no setpriv" if tried is None else f"the child could still write: {tried.stderr.strip()[-200:]!r}"
+        pytest.skip(f"running as root and cannot drop the capabilities that bypass permission bits ({why})")
+
+    def run(args, cwd):
+        return subprocess.run(
+            [*prefix, *_command(args)], cwd=cwd, env=_env(None), capture_output=True, text=True, timeout=120,
+            stdin=subprocess.DEVNULL,
+        )  # fmt: skip
+
+    yield work, run
+
+
+def test_read_only_folder_is_one_line(user_work):
+    """A folder or a file you may not write is refused in one line (as root: without the bypassing capabilities)."""
+    work, run = user_work
     os.chmod(work / "sub", 0o555)
     os.chmod(work / "mine.txt", 0o444)
     try:
         before = snapshot(work)
-        assert_one_line_error(run_cli(["torques", "w.csv", "--out", "sub/p.csv"], cwd=work), 2, "not writable")
-        assert_one_line_error(run_cli(["reproduce", "--out", "sub/rep"], cwd=work), 2, "not writable")
-        assert_one_line_error(run_cli(["torques", "w.csv", "--out", "mine.txt"], cwd=work), 2, "read-only")
+        assert_one_line_error(run(["torques", "w.csv", "--out", "sub/p.csv"], cwd=work), 2, "not writable")
+        assert_one_line_error(run(["reproduce", "--out", "sub/rep"], cwd=work), 2, "not writable")
+        assert_one_line_error(run(["torques", "w.csv", "--out", "mine.txt"], cwd=work), 2, "read-only")
         assert_unchanged(before, work)
     finally:
         os.chmod(work / "sub", 0o755)
