@@ -242,6 +242,7 @@ def test_one_dof_and_no_moving_joint_urdfs(capsys, write_urdf):
 def test_text_report_states_base_and_residual_sign(capsys):
     code, out, _ = run(capsys, "verify", "--model", "paper", "--samples", "50")
     assert code == 1
+    out = " ".join(out.split())  # wrapped at the terminal's width
     assert "base: fixed (root link welded to the world)" in out
     assert "residual = model - reference" in out and "residual (model - Pinocchio) ≈" in out
 
