@@ -487,3 +487,15 @@ def test_every_verdict_and_number_of_the_readme_claim_table(report):
         min(smallest.values()) == smallest["sec. 2.2 quintic"] and max(smallest.values()) == smallest["linear, 0.3 m/s"]
     )
     assert _printed(fixed["tracked_inertial"]["miss_m"], "2e-11")
+
+
+def test_readme_lists_every_figure_and_marks_the_annotated_ones(runs, report):
+    """The README's figure table names every PNG of the folder; * marks exactly those with annotations."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    table = readme.split("Every figure it writes:")[1].split("| claim (section) |")[0]
+    folder = runs["folder"] / "rep"
+    pngs = sorted(f for f in report["files"] if f.endswith(".png"))
+    assert f"{len(pngs)} PNGs" in table and len(pngs) == len({f for c in report["claims"] for f in c["figures"]})
+    for png in pngs:
+        assert f"`{png}`" in table, png
+        assert (f"`{png}`*" in table) is bool(read_annotations(folder / png)), png

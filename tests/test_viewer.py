@@ -24,7 +24,8 @@ from spacearm_pin.viewer.server import MeshcatServer, port_is_free
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 needs_chromium = pytest.mark.skipif(
-    CHROMIUM is None, reason="Chromium is not installed (apt-get install chromium); browser tests not run"
+    CHROMIUM is None,
+    reason="browser test not run: it needs Chromium, which only .ci/run installs (apt-get install chromium)",
 )
 #: Share of pixels that must differ for two screenshots to show different scenes.
 MIN_CHANGED_SHARE = 0.005
