@@ -129,6 +129,7 @@ _ELSEWHERE = {
     "UnsupportedUrdfError": "dynamics.lagrange_euler",
     "ModelError": "verify.models",
     "ProcessExitCalled": "verify.models",
+    "NonFiniteOutput": "verify.models",
     "ModelSpecError": "verify.loader",
     "FrameError": "model.frames",
     "PayloadError": "model.frames",

@@ -233,7 +233,7 @@ def _verify(
     passing = [all(parts[k][p].max_abs <= rtol * scales[k] + atol for p in PARTS) for k in range(nv)]
     # detail and structure on the states where the model is finite
     good = states if np.all(finite_rows) else states.subset(np.flatnonzero(finite_rows))
-    details = _details(model, reference, good, scales, passing, rtol, atol, diagnose)
+    details = _details(model, reference, good, scales, passing, rtol, atol, diagnose, good is not states)
     joints = [
         JointResult(
             joint=k + 1,
@@ -293,11 +293,18 @@ def _details(
     rtol: float,
     atol: float,
     diagnose: bool,
+    nonfinite_found: bool,
 ) -> list[JointDetail]:
-    """:func:`~.detail.detail`, or no detail where the model is NaN at the detail's own evaluations."""
+    """:func:`~.detail.detail`; with ``nonfinite_found``, no detail where the model is NaN at its evaluations.
+
+    Only when the comparison itself found non-finite torques (the joints concerned fail): a
+    model finite there but NaN at the detail's own evaluations is the model's error (raised).
+    """
     try:
         return detail(model, reference, states, scales, passing, rtol, atol, diagnose)
-    except NonFiniteOutput:  # the joints already fail on the states where it is non-finite
+    except NonFiniteOutput:
+        if not nonfinite_found:
+            raise
         return [JointDetail() for _ in scales]
 
 
