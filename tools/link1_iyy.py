@@ -5,7 +5,7 @@ Iyy = 0.132 kg m^2 (Ixx = Izz), and prints the largest differences: with the bas
 only turns about the vertical axis and nothing changes; with the base floating the satellite's
 pitch turns link 1 about its y axis, so Iyy enters.
 
-Usage: ``python tools/link1_iyy.py`` (about 10 s).
+Usage: ``python tools/link1_iyy.py`` (six commands, 10-25 s).
 """
 
 from __future__ import annotations
