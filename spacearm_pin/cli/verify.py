@@ -21,10 +21,32 @@ def cmd_info(args: argparse.Namespace) -> int:
     from ..finite import quiet_floating_point
     from ..model.info import format_info, robot_info
 
+    if args.list_robots:
+        return _list_robots(args)
     with quiet_floating_point():
         info = robot_info(resolve_urdf(args))
     print(json.dumps(info, indent=2) if args.json else format_info(info))
     return 0 if info["parsers_agree"] else 1
+
+
+#: Width [characters] of verify's text when the output is not a terminal and $COLUMNS is not set.
+TEXT_WIDTH = 100
+
+
+def _list_robots(args: argparse.Namespace) -> int:
+    """``spacearm info --list-robots``: the names ``--robot`` accepts, one a line (``--json``: a list)."""
+    from ..model.robots import robot_names
+
+    given = "--urdf" if args.urdf is not None else "--robot" if args.robot is not None else None
+    if given:
+        raise UsageError(f"--list-robots with {given}: expected one of them (the list is of all robots)")
+    names = robot_names()
+    if not names:
+        raise UsageError(
+            "--list-robots: example-robot-data is not installed; expected it (pip install example-robot-data)"
+        )
+    print(json.dumps(names) if args.json else "\n".join(names))
+    return 0
 
 
 class _Progress:
@@ -62,6 +84,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     robot = load_robot(urdf, gravity=gravity, with_visuals=False)
     require_moving_joints(robot)
     check_samples(args.samples, robot.model.nv)
+    floating = floating_robot(args)  # first: its refusal of --gravity is the hint that fits the mode
     if args.model in ("paper", "closed-form") and gravity is not None and any(gravity):
         raise UsageError(
             f"--model {args.model} with --gravity {args.gravity}: {args.model} models the paper's arm in micro-gravity "
@@ -83,7 +106,6 @@ def cmd_verify(args: argparse.Namespace) -> int:
         else:
             model = model_from_spec(args.model, robot.model.nv, BUILTIN_MODELS)
         reference = None
-        floating = floating_robot(args)
         if floating is not None:
             from ..verify.floating_reference import FloatingReference
 
@@ -115,5 +137,10 @@ def cmd_verify(args: argparse.Namespace) -> int:
                 report = dataclasses.replace(report, structural=[*report.structural, check])
     if report_path:
         write_text_atomic(report_path, report_to_markdown(report))
-    print(json.dumps(report_to_dict(report), indent=2) if args.json else report_to_text(report))
+    if args.json:
+        print(json.dumps(report_to_dict(report), indent=2))
+    else:  # wrapped at the terminal's width ($COLUMNS first; 100 when not a terminal)
+        import shutil
+
+        print(report_to_text(report, width=shutil.get_terminal_size((TEXT_WIDTH, 24)).columns))
     return 0 if report.passed else 1

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import re
+import textwrap
 from typing import Any
 
-from .results import PARTS, JointResult, VerificationReport
+from .results import BASE_TREATMENT, PARTS, JointResult, VerificationReport
 
 
 def _cell(text: object) -> str:
@@ -49,6 +51,8 @@ def report_to_dict(report: VerificationReport) -> dict[str, Any]:
             for t in jr.diagnosis
         ]
         entry["diagnosis_r2"] = jr.diagnosis_r2
+        entry["nonfinite_states"] = jr.nonfinite_states
+        entry["first_nonfinite_state"] = report.states.state(jr.nonfinite_state) if jr.nonfinite_state >= 0 else None
         per_joint.append(entry)
     return {
         "pass": report.passed,
@@ -89,6 +93,11 @@ def _joint_lines(report: VerificationReport, jr: JointResult) -> list[str]:
     if not jr.ok:
         part = jr.worst_part
         lines.append(f"    worst: {part} part, at {_state_text(report, jr.parts[part].state)}")
+        if jr.nonfinite_states:
+            lines.append(
+                f"    the model's tau{jr.joint} is NaN or inf on {jr.nonfinite_states} of {len(report.states)} "
+                f"states, first at {_state_text(report, jr.nonfinite_state)}"
+            )
         bad_pairs = sorted(((e, p) for p, e in jr.pairs.items()), reverse=True)[:3]
         if part == "velocity":
             lines.append("    velocity pairs: " + ", ".join(f"{_pair_name(p)} {e:.3g}" for e, p in bad_pairs))
@@ -104,16 +113,61 @@ def _joint_lines(report: VerificationReport, jr: JointResult) -> list[str]:
     return lines
 
 
-def report_to_text(report: VerificationReport) -> str:
-    """Terminal text of a report."""
+def _gravity_hint(report: VerificationReport) -> str:
+    """What zero gravity means, for the base of the report: a hint only where ``--gravity`` is accepted."""
+    if any(report.gravity):
+        return ""
+    if report.base != BASE_TREATMENT:  # the free satellite is in orbit: the CLI refuses --gravity
+        return " (zero: the free satellite is in orbit; no gravity terms to check)"
+    return " (zero: pass --gravity GX,GY,GZ to check gravity terms)"
+
+
+#: Narrowest width [characters] the text is wrapped to.
+MIN_TEXT_WIDTH = 60
+#: Where a structural check's continuation lines start (after its status column).
+_STATUS_LINE = re.compile(r"^    (ok|FAIL|inconclusive|n/a) +")
+#: A sign between spaces, before a term.
+_SIGN = re.compile(r"(?<= )([+-]) (?=\S)")
+
+
+def wrap_text(text: str, width: int) -> str:
+    """Wrap each line at ``width`` (at least :data:`MIN_TEXT_WIDTH`) characters, at spaces only.
+
+    Continuation lines are indented 4 more than their line (a structural check's, under its
+    detail, after the status column), so that the report stays readable on a narrow terminal; a
+    single token longer than the width (a long path) is kept whole.
+    """
+    width = max(MIN_TEXT_WIDTH, width)
+    out = []
+    for line in text.split("\n"):
+        if len(line) <= width:
+            out.append(line)
+            continue
+        indent = len(line) - len(line.lstrip(" "))
+        status = _STATUS_LINE.match(line)
+        hang = status.end() if status else indent + 4
+        glued = _SIGN.sub("\\1\0", line[indent:])  # a sign stays with its term ("- 0.004·sin(q2)")
+        wrapped = textwrap.wrap(
+            glued,
+            width,
+            initial_indent=" " * indent,
+            subsequent_indent=" " * hang,
+            break_long_words=False,
+            break_on_hyphens=False,
+        )
+        out += [w.replace("\0", " ") for w in wrapped]
+    return "\n".join(out)
+
+
+def report_to_text(report: VerificationReport, width: int | None = None) -> str:
+    """Terminal text of a report, wrapped at ``width`` characters when given (see :func:`wrap_text`)."""
     verdict = "PASS" if report.passed else "FAIL"
     lines = [
         f"{verdict}: model {report.model} vs Pinocchio on {report.urdf.name}: {report.samples} random states "
         f"+ {len(report.states) - report.samples} probes (seed {report.states.seed}), rtol {report.rtol:g}, "
         f"atol {report.atol:g}",
         f"  base: {report.base}" + (f"; {report.base_note}" if report.base_note else ""),
-        f"  gravity: {report.gravity} m/s^2"
-        + ("" if any(report.gravity) else " (zero: pass --gravity GX,GY,GZ to check gravity terms)"),
+        f"  gravity: {report.gravity} m/s^2" + _gravity_hint(report),
         "  errors: max abs [N m or N] (relative to the joint's largest reference torque); "
         "residual = model - reference (Pinocchio)",
     ]
@@ -124,7 +178,8 @@ def report_to_text(report: VerificationReport) -> str:
         for c in report.structural:
             lines.append(f"    {_status(c.passed, c.detail):<12} {c.name}: {c.detail.removeprefix('inconclusive: ')}")
     lines.append(f"  ({report.seconds:.2f} s)")
-    return "\n".join(lines)
+    text = "\n".join(lines)
+    return text if width is None else wrap_text(text, width)
 
 
 def report_to_markdown(report: VerificationReport) -> str:
