@@ -8,6 +8,7 @@ the way Python's ``repr`` shows a string (quotes, ``\n``, ``\x1b``, ...), and
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import PurePath
 
@@ -38,3 +39,29 @@ def one_line(text: str) -> str:
     element and the message stays on one line of the terminal.
     """
     return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
+
+
+def _strict_json_value(value: object) -> object:
+    """``value`` with every non-finite float (nan, inf) replaced by ``None``, recursively."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {key: _strict_json_value(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_strict_json_value(item) for item in value]
+    return value
+
+
+def json_text(value: object, indent: int | None = 2) -> str:
+    """``value`` as strict JSON text (RFC 8259): a NaN or infinity is written ``null``.
+
+    Python's :func:`json.dumps` writes ``NaN`` and ``Infinity``, which strict readers
+    (``jq``, JavaScript's ``JSON.parse``) refuse; every ``--json`` output goes through here.
+
+    Args:
+        value: dicts, lists, strings, numbers (numpy scalars are not converted: give floats).
+        indent: as for :func:`json.dumps`.
+    """
+    import json
+
+    return json.dumps(_strict_json_value(value), indent=indent, allow_nan=False)

@@ -68,6 +68,10 @@ def slips(tmp_path):
     return path
 
 
+def _refuse_non_json(token):
+    raise AssertionError(f"--json wrote {token}, which is not JSON (RFC 8259)")
+
+
 def _run(capsys, *argv):
     code = main(list(argv))
     out, err = capsys.readouterr()
@@ -87,7 +91,7 @@ def test_slip_through_the_cli_is_a_full_report_naming_joint_3(capsys, tmp_path, 
     assert "  structural checks:" in out and all(f" {name}: " in out for name in CHECKS)
     assert report.read_text().startswith("# Dynamics verification:") and "## Structural checks" in report.read_text()
     code, out, err = _run(capsys, "verify", "--model", spec, "--samples", "60", "--json")
-    data = json.loads(out)
+    data = json.loads(out, parse_constant=_refuse_non_json)  # strict JSON: no NaN or Infinity tokens
     assert code == 1 and data["pass"] is False and "Traceback" not in err
     assert [j["joint"] for j in data["per_joint"]] == [1, 2, 3] and data["per_joint"][2]["ok"] is False
     checks = {c["name"]: c for c in data["structural"]}

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 from ..constants import FLOATING_ATOL, FLOATING_RTOL, SIM_ATOL, SIM_RTOL
+from ..text import json_text
 from .common import (
     UsageError,
     check_outputs,
@@ -82,7 +82,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                         "effort": urdf_limit(robot.model.effortLimit)},
             )  # fmt: skip
     summary = result.summary(torque)
-    print(json.dumps(summary, indent=2) if args.json else format_simulation(summary))
+    print(json_text(summary) if args.json else format_simulation(summary))
     return 0
 
 
@@ -122,7 +122,7 @@ def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0) -> int:
             )  # fmt: skip
     summary = floating_simulation_summary(robot, motion, torque)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         from ..model.floating import describe_satellite
 
@@ -238,7 +238,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if plan.times is not None:
         data["times_s"] = plan.times.tolist()
     if args.json:
-        print(json.dumps(data, indent=2))
+        print(json_text(data))
     else:
         where = (
             f"start, goal and every point reachable by {reach['robot']}, frame {reach['frame']}"
@@ -350,7 +350,7 @@ def cmd_torques(args: argparse.Namespace) -> int:
         **plan.floating_summary(),
     }
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         print(format_summary(summary, strict=args.strict))
     return 1 if args.strict and not summary["within_all_limits"] else 0

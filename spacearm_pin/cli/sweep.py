@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import shlex
 import sys
 from pathlib import Path
 from typing import Any
 
+from ..text import json_text
 from .common import UsageError
 
 #: Option values that are paths (relative ones are taken from the spec's folder).
@@ -241,7 +241,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         write_results(table, out, csv)
     store.remove()
     summary = {"command": spec.command, "results": str(out), "csv": str(csv), **summary}
-    print(json.dumps(summary, indent=2) if args.json else format_summary(summary, f"{out} and {csv}"))
+    print(json_text(summary) if args.json else format_summary(summary, f"{out} and {csv}"))
     return 0
 
 

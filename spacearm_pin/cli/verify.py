@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import sys
 
+from ..text import json_text
 from .common import (
     UsageError,
     check_outputs,
@@ -25,7 +25,7 @@ def cmd_info(args: argparse.Namespace) -> int:
         return _list_robots(args)
     with quiet_floating_point():
         info = robot_info(resolve_urdf(args))
-    print(json.dumps(info, indent=2) if args.json else format_info(info))
+    print(json_text(info) if args.json else format_info(info))
     return 0 if info["parsers_agree"] else 1
 
 
@@ -45,7 +45,7 @@ def _list_robots(args: argparse.Namespace) -> int:
         raise UsageError(
             "--list-robots: example-robot-data is not installed; expected it (pip install example-robot-data)"
         )
-    print(json.dumps(names) if args.json else "\n".join(names))
+    print(json_text(names) if args.json else "\n".join(names))
     return 0
 
 
@@ -138,7 +138,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     if report_path:
         write_text_atomic(report_path, report_to_markdown(report))
     if args.json:
-        print(json.dumps(report_to_dict(report), indent=2))
+        print(json_text(report_to_dict(report)))
     else:  # wrapped at the terminal's width ($COLUMNS first; 100 when not a terminal)
         import shutil
 
