@@ -74,9 +74,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="check a hand-derived inverse-dynamics model against Pinocchio, term by term",
         description="MODEL is paper, closed-form, lagrange-euler, MODULE:FUNCTION or path/to/file.py:FUNCTION "
         "(a function f(q, qd, qdd) -> tau on arrays of shape (nv,)), or path/to/file.py exposing tau, or "
-        "mass_matrix (M) with bias (h) or with coriolis (C) and gravity (g). Exit 0 when it matches, 1 when not.",
+        "mass_matrix (M) with bias (h) or with coriolis (C) and gravity (g), or file.py:NAME (NAME a SymPy Matrix or "
+        "list of expressions), FILE.tex (equations tau_i = ... in LaTeX), FILE.m (GNU Octave tau = f(q, qd, qdd)). "
+        "Exit 0 when it matches, 1 when not.",
     )
     verify.add_argument("--model", required=True, metavar="MODEL")
+    verify.add_argument(
+        "--symbols", metavar="MAP.toml", help="LaTeX name -> robot symbol, for --model FILE.tex (README: Model formats)"
+    )
     add_urdf_options(verify)
     verify.add_argument(
         "--samples", type=positive_int, default=2000, help="random states (default 2000, at most 10000000)"

@@ -69,7 +69,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
             "--model lagrange-euler (or your own model) to check gravity terms"
         )
     model_file = args.model.rpartition(":")[0] if ":" in args.model else args.model
-    check_outputs({"--report": args.report}, inputs=[urdf, model_file])
+    inputs = [urdf, model_file] + ([args.symbols] if getattr(args, "symbols", None) else [])
+    check_outputs({"--report": args.report}, inputs=inputs)
     # The user's model may change the working folder: the report's path is fixed before it runs.
     report_path = os.path.abspath(args.report) if args.report else None
     checks = args.checks if args.checks is not None else frozenset({"joints", "diagnosis", "structure", "energy"})
@@ -81,7 +82,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
         if args.model in BUILTIN_MODELS:
             model = builtin_model(args.model, robot)
         else:
-            model = model_from_spec(args.model, robot.model.nv, BUILTIN_MODELS)
+            symbols = getattr(args, "symbols", None)
+            model = model_from_spec(args.model, robot.model.nv, BUILTIN_MODELS, robot=robot, symbols=symbols)
         reference = None
         floating = floating_robot(args)
         if floating is not None:

@@ -1,34 +1,34 @@
-"""Equations of motion as typeset in LaTeX, made ready for SymPy's parser (text only, no SymPy).
+r"""Equations of motion as typeset in LaTeX, made ready for SymPy's parser (text only, no SymPy).
 
-:func:`equations_from_latex` finds the equations ``\\tau_i = ...`` of a ``.tex`` file and
+:func:`equations_from_latex` finds the equations ``\tau_i = ...`` of a ``.tex`` file and
 :func:`tokenize` turns the right-hand side of one into text that
 ``sympy.parsing.latex.parse_latex`` (antlr backend) reads without surprises, with every
-quantity (``\\dot{\\theta}_{23}``, ``l_{2c}``, ``s_{23}``, ``m_3``, ...) replaced by a
+quantity (``\dot{\theta}_{23}``, ``l_{2c}``, ``s_{23}``, ``m_3``, ...) replaced by a
 placeholder ``(X_{k})`` and named in a normalised form. The steps, in order (each tested in
 ``tests/test_model_formats_latex.py``):
 
-1. **Math only.** ``%`` comments are dropped; the math is what lies in ``$$...$$``, ``\\[...\\]``,
+1. **Math only.** ``%`` comments are dropped; the math is what lies in ``$$...$$``, ``\[...\]``,
    ``$...$`` or the environments ``equation``, ``align``, ``gather``, ``multline``, ``eqnarray``
    (starred or not). A file without any of them is read as math as a whole.
-2. **Equations.** Each math block is split at ``\\\\``; a line holding ``\\tau_i`` before an
+2. **Equations.** Each math block is split at ``\\``; a line holding ``\tau_i`` before an
    ``=`` starts equation *i*, a line without ``=`` continues the previous one. ``&``,
-   ``\\nonumber``, ``\\notag``, ``\\label{..}``, ``\\tag{..}``, a trailing ``\\quad (N)`` and a
-   trailing ``,`` ``;`` ``.`` are dropped. Of a chain ``\\tau_1 = A = B`` the last side, ``B``,
-   is the equation (the paper's eq. (6) prints ``\\tau_1 = \\frac{d}{dt}(...) = [...]``).
-3. **Delimiters and spacing.** ``\\left``/``\\right`` are dropped with ``\\left.``; ``[ ]``,
-   ``\\{ \\}`` and ``\\lbrack \\rbrack`` become ``( )``; ``{}`` before a power
-   (``l_{3c}{}^2``) is dropped; ``\\,`` ``\\;`` ``\\:`` ``\\!`` ``\\quad`` ``\\qquad`` ``~`` are
-   spaces; ``\\cdot``, ``\\times`` and ``*`` are products.
-4. **Quantities.** An optional accent (``\\dot``, ``\\ddot``, with or without braces, around
+   ``\nonumber``, ``\notag``, ``\label{..}``, ``\tag{..}``, a trailing ``\quad (N)`` and a
+   trailing ``,`` ``;`` ``.`` are dropped. Of a chain ``\tau_1 = A = B`` the last side, ``B``,
+   is the equation (the paper's eq. (6) prints ``\tau_1 = \frac{d}{dt}(...) = [...]``).
+3. **Delimiters and spacing.** ``\left``/``\right`` are dropped with ``\left.``; ``[ ]``,
+   ``\{ \}`` and ``\lbrack \rbrack`` become ``( )``; ``{}`` before a power
+   (``l_{3c}{}^2``) is dropped; ``\,`` ``\;`` ``\:`` ``\!`` ``\quad`` ``\qquad`` ``~`` are
+   spaces; ``\cdot``, ``\times`` and ``*`` are products.
+4. **Quantities.** An optional accent (``\dot``, ``\ddot``, with or without braces, around
    the base or around base and subscript), a base (one Latin letter or a Greek letter's
    command) and an optional subscript (one character or a braced group) make one quantity.
-   Its normalised name drops braces and spaces: ``\\dot{\\theta}_{23}`` -> ``\\dot\\theta_23``,
-   ``l_{2c}`` -> ``l_2c``, ``\\ddot\\theta_2`` -> ``\\ddot\\theta_2``. Letters written next to each
+   Its normalised name drops braces and spaces: ``\dot{\theta}_{23}`` -> ``\dot\theta_23``,
+   ``l_{2c}`` -> ``l_2c``, ``\ddot\theta_2`` -> ``\ddot\theta_2``. Letters written next to each
    other are separate quantities (``ab`` is a times b), as in LaTeX math. Each quantity
    becomes the placeholder ``(X_{k})`` (parenthesised: the parser would read ``m_2(...)`` as a
    function call otherwise).
-5. **Functions.** ``\\sin \\cos \\tan \\cot \\sec \\csc \\exp \\ln \\log \\sqrt \\frac`` stay; any
-   other command (``\\partial``, ``\\mathrm``, ...) is refused with its name.
+5. **Functions.** ``\sin \cos \tan \cot \sec \csc \exp \ln \log \sqrt \frac`` stay; any
+   other command (``\partial``, ``\mathrm``, ...) is refused with its name.
 """
 
 from __future__ import annotations
@@ -40,12 +40,51 @@ from ..exceptions import SpacearmError
 
 #: Greek letters accepted as the base of a quantity.
 GREEK = frozenset(
-    "alpha beta gamma delta epsilon varepsilon zeta eta theta vartheta iota kappa lambda mu nu xi pi varpi rho "
-    "varrho sigma varsigma tau upsilon phi varphi chi psi omega Gamma Delta Theta Lambda Xi Pi Sigma Upsilon Phi "
-    "Psi Omega".split()
+    [
+        "alpha",
+        "beta",
+        "gamma",
+        "delta",
+        "epsilon",
+        "varepsilon",
+        "zeta",
+        "eta",
+        "theta",
+        "vartheta",
+        "iota",
+        "kappa",
+        "lambda",
+        "mu",
+        "nu",
+        "xi",
+        "pi",
+        "varpi",
+        "rho",
+        "varrho",
+        "sigma",
+        "varsigma",
+        "tau",
+        "upsilon",
+        "phi",
+        "varphi",
+        "chi",
+        "psi",
+        "omega",
+        "Gamma",
+        "Delta",
+        "Theta",
+        "Lambda",
+        "Xi",
+        "Pi",
+        "Sigma",
+        "Upsilon",
+        "Phi",
+        "Psi",
+        "Omega",
+    ]
 )
 #: Commands passed to SymPy's parser unchanged.
-FUNCTIONS = frozenset("sin cos tan cot sec csc exp ln log sqrt frac cdot times".split())
+FUNCTIONS = frozenset(["sin", "cos", "tan", "cot", "sec", "csc", "exp", "ln", "log", "sqrt", "frac", "cdot", "times"])
 #: Accents that make a quantity (rates and accelerations).
 ACCENTS = ("ddot", "dot")
 #: Math environments whose content is read.
@@ -68,7 +107,7 @@ class LatexModelError(SpacearmError):
 
 @dataclass(frozen=True)
 class Equation:
-    """One equation ``\\tau_joint = rhs`` of the file.
+    r"""One equation ``\tau_joint = rhs`` of the file.
 
     Attributes:
         joint: the joint's number as written (1-based).
@@ -97,7 +136,9 @@ def _math_blocks(text: str) -> list[tuple[str, int]]:
     """The math of ``text`` as ``(content, first line)`` pairs (comments already dropped)."""
     blocks = []
     for match in _BLOCK.finditer(text):
-        content = next(g for g in (match.group("a"), match.group("b"), match.group("c"), match.group("d")) if g is not None)
+        content = next(
+            g for g in (match.group("a"), match.group("b"), match.group("c"), match.group("d")) if g is not None
+        )
         start = match.start("a") if match.group("a") is not None else match.start()
         blocks.append((content, text.count("\n", 0, start) + 1))
     return blocks or [(text, 1)]
@@ -105,19 +146,19 @@ def _math_blocks(text: str) -> list[tuple[str, int]]:
 
 def _clean_line(line: str) -> str:
     line = _DROP.sub(" ", line).replace("&", " ")
-    line = _TRAILING_NUMBER.sub("", line.rstrip())
-    return line.rstrip().rstrip(",;.").removesuffix("\\,").rstrip()
+    line = _SPACES.sub(" ", _TRAILING_NUMBER.sub("", line.rstrip()))
+    return line.rstrip().rstrip(",;.").rstrip()
 
 
 def equations_from_latex(text: str, path: str) -> list[Equation]:
-    """The equations ``\\tau_i = ...`` of a LaTeX text, in the file's order.
+    r"""The equations ``\tau_i = ...`` of a LaTeX text, in the file's order.
 
     Args:
         text: the file's content.
         path: the file's name (for messages).
 
     Raises:
-        LatexModelError: no equation ``\\tau_i = ...`` found.
+        LatexModelError: no equation ``\tau_i = ...`` found.
     """
     text = "\n".join(_COMMENT.sub("", line) for line in text.splitlines())
     found: list[Equation] = []
@@ -170,13 +211,13 @@ _DELIMS = (
     ("[", "("),
     ("]", ")"),
 )
-_SUB = r"_\s*(?:\{(?P<{n}>[^{{}}]*)\}|(?P<{n}1>[A-Za-z0-9]))"
-_BASE = r"(?:\\(?P<{n}g>[A-Za-z]+)|(?P<{n}l>[A-Za-z]))"
+_SUB = r"_\s*(?:\{(?P<NAME>[^{}]*)\}|(?P<NAME1>[A-Za-z0-9]))"
+_BASE = r"(?:\\(?P<NAMEg>[A-Za-z]+)|(?P<NAMEl>[A-Za-z]))"
 _QUANTITY = re.compile(
-    r"\\(?P<acc>ddot|dot)\s*\{\s*" + _BASE.format(n="ib") + r"\s*(?:" + _SUB.format(n="is") + r")?\s*\}"
-    r"\s*(?:" + _SUB.format(n="os") + r")?"
-    r"|\\(?P<acc2>ddot|dot)\s*" + _BASE.format(n="bb") + r"\s*(?:" + _SUB.format(n="bs") + r")?"
-    r"|" + _BASE.format(n="pb") + r"\s*(?:" + _SUB.format(n="ps") + r")?"
+    r"\\(?P<acc>ddot|dot)\s*\{\s*" + _BASE.replace("NAME", "ib") + r"\s*(?:" + _SUB.replace("NAME", "is") + r")?\s*\}"
+    r"\s*(?:" + _SUB.replace("NAME", "os") + r")?"
+    r"|\\(?P<acc2>ddot|dot)\s*" + _BASE.replace("NAME", "bb") + r"\s*(?:" + _SUB.replace("NAME", "bs") + r")?"
+    r"|" + _BASE.replace("NAME", "pb") + r"\s*(?:" + _SUB.replace("NAME", "ps") + r")?"
 )
 
 

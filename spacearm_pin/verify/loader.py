@@ -4,6 +4,8 @@
   per state on arrays of shape (nv,); with an attribute ``batched = True`` it is called once on
   arrays of shape (N, nv) instead. A module is looked up on ``sys.path`` and in the current
   folder.
+* ``eqs.tex`` (LaTeX, with ``--symbols``), ``tau.m`` (GNU Octave), ``file.py:NAME`` with ``NAME`` a SymPy
+  matrix or list of expressions: :mod:`.formats` (given the robot).
 * ``path/to/file.py`` or ``MODULE:`` alone: a module exposing the model by name (per state):
   ``tau(q, qd, qdd)`` (or ``inverse_dynamics``); or ``mass_matrix(q)`` (or ``M``) with
   ``bias(q, qd)`` (or ``h``) = C qd + g, or with ``coriolis(q, qd)`` (or ``C``) and
@@ -95,6 +97,10 @@ def _import(spec: str, target: str) -> ModuleType:
             sys.path.remove(cwd)
 
 
+#: Imports the module or file of a spec (also used by :mod:`.formats`).
+import_target = _import
+
+
 def load_function(spec: str) -> Any:
     """Import the callable named by ``MODULE:FUNCTION`` or ``FILE.py:FUNCTION``.
 
@@ -123,7 +129,7 @@ def module_attribute(spec: str, names: tuple[str, ...]) -> Any:
         names: attribute names, in order of preference.
     """
     target = spec.rpartition(":")[0] if ":" in spec else spec
-    if not target:
+    if not target or target.lower().endswith((".tex", ".m")):
         return None
     module = _import(spec, target)
     for name in names:
@@ -167,13 +173,29 @@ def model_from_module(spec: str, nv: int) -> DynamicsModel:
     )
 
 
-def model_from_spec(spec: str, nv: int, builtins: tuple[str, ...] = ()) -> DynamicsModel:
+def model_from_spec(
+    spec: str, nv: int, builtins: tuple[str, ...] = (), *, robot: Any = None, symbols: str | None = None
+) -> DynamicsModel:
     """A :class:`DynamicsModel` for a user model named by ``spec`` (see the module docstring).
+
+    Args:
+        spec: the ``--model`` value.
+        nv: number of degrees of freedom.
+        builtins: the built-in models' names (for the message of an unknown plain name).
+        robot: the robot, needed by the SymPy, LaTeX and Octave formats (:mod:`.formats`; ``None``:
+            Python models only).
+        symbols: ``--symbols`` (LaTeX models).
 
     Raises:
         ModelSpecError: names the problem; an unknown plain name lists the built-in models and
             suggests the closest.
     """
+    if robot is not None:
+        from .formats import model_in_user_format
+
+        model = model_in_user_format(spec, robot, symbols)
+        if model is not None:
+            return model
     sep = spec.rpartition(":")[1]
     if spec.endswith(".py") or spec.endswith(":"):
         return model_from_module(spec, nv)

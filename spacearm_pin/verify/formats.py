@@ -1,0 +1,68 @@
+"""``--model`` in the user's own formats: SymPy (``file.py:NAME``), LaTeX (``eqs.tex``), Octave (``tau.m``).
+
+:func:`model_in_user_format` is the loader's first step (:func:`~.loader.model_from_spec`): it
+returns a model for the three formats and ``None`` for everything else (a Python function or
+module, handled by the loader as before).
+
+* ``*.tex`` -> :func:`~.latex_model.latex_model` (with ``--symbols``);
+* ``*.m`` -> :class:`~.octave_model.OctaveModel`;
+* ``MODULE:NAME`` / ``file.py:NAME`` where ``NAME`` is a SymPy matrix, a list of SymPy
+  expressions, or a function of no arguments (returning one) -> :class:`~.sympy_model.SymbolicModel`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..exceptions import SpacearmError
+from .models import DynamicsModel
+
+
+class SymbolsOptionError(SpacearmError):
+    """``--symbols`` given with a model that is not LaTeX.
+
+    Attributes:
+        spec: the ``--model`` value.
+    """
+
+    def __init__(self, spec: str):
+        self.spec = spec
+        super().__init__(f"--symbols applies to a LaTeX model (--model FILE.tex), not to --model {spec}")
+
+
+def model_in_user_format(spec: str, robot: Any, symbols: str | None = None) -> DynamicsModel | None:
+    """The model for a SymPy, LaTeX or Octave ``--model``, or ``None`` when ``spec`` is none of them.
+
+    Args:
+        spec: the ``--model`` value.
+        robot: the robot it is checked on (:class:`~spacearm_pin.model.robot.Robot`).
+        symbols: the ``--symbols`` TOML map (LaTeX models only).
+
+    Raises:
+        SymbolsOptionError: ``symbols`` with a model that is not LaTeX.
+        LatexModelError, OctaveModelError, SymbolicModelError, ModelSpecError: the model's file
+            or object cannot be used (one line each).
+    """
+    lowered = spec.lower()
+    if lowered.endswith(".tex"):
+        from .latex_model import latex_model
+
+        return latex_model(spec, robot, symbols)
+    if symbols is not None:
+        raise SymbolsOptionError(spec)
+    if lowered.endswith(".m"):
+        from .octave_model import OctaveModel
+
+        return OctaveModel(spec, int(robot.model.nv))
+    target, sep, attr = spec.rpartition(":")
+    if not sep or not target or not attr:
+        return None
+    from .loader import import_target
+    from .sympy_model import is_sympy_object, sympy_model_from_spec, takes_no_arguments
+
+    value = getattr(import_target(spec, target), attr, None)
+    if value is None:
+        return None  # the loader says so
+    if is_sympy_object(value) or (callable(value) and takes_no_arguments(value)):
+        return sympy_model_from_spec(spec, value, robot)
+    return None
