@@ -68,6 +68,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
             "(no gravity terms), its gravity part would fail by construction; expected no --gravity, or "
             "--model lagrange-euler (or your own model) to check gravity terms"
         )
+    if getattr(args, "symbols", None) is not None and not args.model.lower().endswith(".tex"):
+        raise UsageError(f"--symbols applies to a LaTeX model (--model FILE.tex), not to --model {args.model}")
     model_file = args.model.rpartition(":")[0] if ":" in args.model else args.model
     inputs = [urdf, model_file] + ([args.symbols] if getattr(args, "symbols", None) else [])
     check_outputs({"--report": args.report}, inputs=inputs)

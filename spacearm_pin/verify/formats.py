@@ -53,7 +53,9 @@ def model_in_user_format(spec: str, robot: Any, symbols: str | None = None) -> D
     if lowered.endswith(".m"):
         from .octave_model import OctaveModel
 
-        return OctaveModel(spec, int(robot.model.nv))
+        model = OctaveModel(spec, int(robot.model.nv))
+        model.start()  # a script, a parse error, too few arguments: one line before any work
+        return model
     target, sep, attr = spec.rpartition(":")
     if not sep or not target or not attr:
         return None
