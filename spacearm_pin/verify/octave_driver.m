@@ -1,11 +1,11 @@
 % spacearm verify: runs the user's tau = f(q, qd, qdd) for spacearm_pin/verify/octave_model.py.
 % Started once per model (octave --no-gui --quiet --norc --no-history this_file), then for each
-% request: reads the states from WORK/q.bin, qd.bin, qdd.bin (float64, N x nv row-major), writes
-% WORK/tau.bin, answers on the reply pipe. Environment: SPACEARM_FN (function name),
+% request: reads the states from WORK/states.bin (float64, N rows of q, qd, qdd, row-major) and
+% answers on the reply pipe, the torques (N x nv float64, row-major) following the line "ok". Environment: SPACEARM_FN (function name),
 % SPACEARM_DIR (its folder), SPACEARM_NV, SPACEARM_WORK, SPACEARM_REPLY (the reply pipe).
 % Requests are the file WORK/request (its content: the number of states), renamed into place by
 % Python; Octave's reads of a pipe wait for a full buffer, so requests are files, polled.
-% Replies, one line each: "ready", "ok batch|loop", "error <message on one line>".
+% Replies, one line each: "ready", "ok batch|loop" (then the torques), "error <message on one line>".
 1;
 
 function spacearm_say(reply, text)
@@ -15,12 +15,12 @@ end
 
 function X = spacearm_read(name, n, nv)
   fid = fopen(name, 'r');
-  X = fread(fid, [nv, n], 'double')';
+  X = fread(fid, [3 * nv, n], 'double')';
   fclose(fid);
 end
 
 function [T, mode, problem] = spacearm_run(fn, Q, QD, QDD, nv, mode)
-  n = rows(Q);
+  n = size(Q, 1);
   T = [];
   problem = '';
   if ~strcmp(mode, 'loop')
@@ -93,6 +93,7 @@ end
 spacearm_say(reply, 'ready');
 mode = 'unknown';
 request = fullfile(work, 'request');
+states = fullfile(work, 'states.bin');
 idle = 0;
 while true
   if exist(request, 'file')
@@ -102,23 +103,27 @@ while true
       break;
     end
     n = str2double(text);
-    Q = spacearm_read(fullfile(work, 'q.bin'), n, nv);
-    QD = spacearm_read(fullfile(work, 'qd.bin'), n, nv);
-    QDD = spacearm_read(fullfile(work, 'qdd.bin'), n, nv);
-    [T, mode, problem] = spacearm_run(fn, Q, QD, QDD, nv, mode);
+    X = spacearm_read(states, n, nv);
+    [T, mode, problem] = spacearm_run(fn, X(:, 1:nv), X(:, nv + 1:2 * nv), X(:, 2 * nv + 1:3 * nv), nv, mode);
     if isempty(problem)
-      fid = fopen(fullfile(work, 'tau.bin'), 'w');
-      fwrite(fid, double(T)', 'double');
-      fclose(fid);
-      spacearm_say(reply, ['ok ' mode]);
+      fprintf(reply, "ok %s\n", mode);
+      fwrite(reply, double(T)', 'double');
+      fflush(reply);
     else
       spacearm_say(reply, ['error ' problem]);
     end
     idle = 0;
   else
-    pause(0.001);
+    % requests come in bursts (the harness's checks): poll fast just after one, slower when idle
+    if idle < 500
+      pause(0.0001);
+    elseif idle < 10000
+      pause(0.001);
+    else
+      pause(0.01);
+    end
     idle = idle + 1;
-    if mod(idle, 1000) == 0
+    if mod(idle, 500) == 0
       % a heartbeat: fails (and ends Octave) once Python is gone
       fprintf(reply, "\n");
       fflush(reply);

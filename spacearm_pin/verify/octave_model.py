@@ -119,7 +119,7 @@ class _Session:
         finally:
             os.close(write)
         self.reply = read
-        self._buffer = b""
+        self._buffer = bytearray()
         assert self.process.stdout is not None
         threading.Thread(target=_forward, args=(self.process.stdout,), daemon=True).start()
         self._finalizer = weakref.finalize(self, _stop, self.process, read, self.work)
@@ -133,10 +133,26 @@ class _Session:
         deadline = time.monotonic() + timeout
         while True:
             if b"\n" in self._buffer:
-                line, self._buffer = self._buffer.split(b"\n", 1)
+                end = self._buffer.index(b"\n")
+                line = bytes(self._buffer[:end])
+                del self._buffer[: end + 1]
                 if line.strip():
                     return line.decode("utf-8", "replace").strip()
                 continue
+            self._read(deadline, timeout, doing)
+
+    def take(self, size: int, timeout: float, doing: str) -> bytes:
+        """The next ``size`` bytes of the reply pipe (the torques after "ok")."""
+        deadline = time.monotonic() + timeout
+        while len(self._buffer) < size:
+            self._read(deadline, timeout, doing)
+        out = bytes(self._buffer[:size])
+        del self._buffer[:size]
+        return out
+
+    def _read(self, deadline: float, timeout: float, doing: str) -> None:
+        """Wait for more of the reply pipe, until ``deadline``."""
+        while True:
             left = deadline - time.monotonic()
             if left <= 0:
                 self.close()
@@ -149,20 +165,22 @@ class _Session:
                     self.close()
                     raise OctaveModelError(self.shown, f"Octave ended (exit status {code}) while {doing}")
                 self._buffer += chunk
+                return
 
     def evaluate(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tuple[np.ndarray | None, str]:
         """``(tau (N, nv), mode)`` or ``(None, the error)`` for one batch."""
         n = q.shape[0]
-        for name, values in (("q.bin", q), ("qd.bin", qd), ("qdd.bin", qdd)):
-            np.ascontiguousarray(values, dtype="<f8").tofile(os.path.join(self.work, name))
+        np.concatenate([q, qd, qdd], axis=1).astype("<f8").tofile(os.path.join(self.work, "states.bin"))
         Path(self.work, "request.tmp").write_text(str(n))
         os.replace(Path(self.work, "request.tmp"), Path(self.work, "request"))
-        line = self.answer(CALL_TIMEOUT + TIMEOUT_PER_STATE * n, f"running the function on {n} states")
+        timeout = CALL_TIMEOUT + TIMEOUT_PER_STATE * n
+        doing = f"running the function on {n} states"
+        line = self.answer(timeout, doing)
         status, _, rest = line.partition(" ")
         if status != "ok":
             return None, rest
-        out = np.fromfile(os.path.join(self.work, "tau.bin"), dtype="<f8")
-        return out.reshape(n, self.nv), rest
+        out = np.frombuffer(self.take(8 * n * self.nv, timeout, doing), dtype="<f8")
+        return out.reshape(n, self.nv).copy(), rest
 
 
 class OctaveModel(DynamicsModel):
