@@ -27,6 +27,7 @@ from .common import (
     positive_float,
     positive_int,
 )
+from .derive import add_derive_parser
 from .motion import cmd_plan, cmd_simulate, cmd_torques
 from .reproduce import cmd_reproduce
 from .verify import cmd_info, cmd_verify
@@ -102,6 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-structure", action="store_true", help="skip the structural checks (M, C, ABA, energy balance)"
     )
     verify.set_defaults(func=cmd_verify)
+    add_derive_parser(sub)
 
     sim = sub.add_parser("simulate", help="integrate a robot's motion under constant joint torques (ABA)")
     sim.add_argument("--torque", required=True, metavar="T1,...,TN", help="joint torques [N m], one per joint")

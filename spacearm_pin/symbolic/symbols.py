@@ -252,10 +252,10 @@ def _rotated(rot: np.ndarray, local: sp.Matrix) -> sp.Matrix:
     return (r * local * r.T).applyfunc(sp.expand)
 
 
-def _clean(value: float) -> sp.Expr:
-    """A rotation entry as SymPy: exact 0, 1, -1 where within 1e-15, else a Float."""
+def _clean(value: float, atol: float = 1e-15) -> sp.Expr:
+    """A rotation entry as SymPy: exact 0, 1, -1 where within ``atol``, else a Float."""
     for exact in (0, 1, -1):
-        if abs(value - exact) <= 1e-15:
+        if abs(value - exact) <= atol:
             return sp.Integer(exact)
     return sp.Float(value, 17)
 

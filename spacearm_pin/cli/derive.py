@@ -1,0 +1,73 @@
+"""``spacearm derive``: the equations of motion of a small robot in closed form (thin CLI)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .common import UsageError, check_outputs, floating_robot, gravity_option, motion_robot
+
+#: --out suffix -> the format it implies when --format is not given.
+_SUFFIX_FORMATS = {".tex": "latex", ".py": "python", ".m": "matlab", ".txt": "text"}
+
+
+def add_derive_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``spacearm derive`` on the subcommand parsers."""
+    from .common import add_base_options, add_urdf_options
+
+    derive = sub.add_parser(
+        "derive",
+        help="tau = M(q) qdd + C(q, qd) qd + g(q) of a small robot in closed form (SymPy), checked against Pinocchio",
+        description="Symbolic in the robot's own parameters (the paper's m1..m3, l1..l3, l1c..l3c, I1xx..I3zz for the "
+        "arm; m_<link>, c_<link>_x, I_<link>_xx, p_<joint>_x otherwise), grouped by joint acceleration, rate product "
+        "and gravity. Formats: text, latex (one align environment), python (tau(q, qd, qdd) for verify --model), "
+        "matlab (an Octave/MATLAB function file), sympy (pickle-free SymPy source).",
+    )
+    add_urdf_options(derive)
+    add_base_options(derive)
+    derive.add_argument("--gravity", metavar="GX,GY,GZ", help="gravity [m/s^2] in the base frame (default 0)")
+    derive.add_argument("--joint", type=int, metavar="N", help="only joint N's equation (1-based)")
+    derive.add_argument("--numbers", action="store_true", help="substitute the URDF's values (faster, shorter)")
+    derive.add_argument("--format", choices=["text", "latex", "python", "matlab", "sympy"], help="default text "
+                        "(or from --out's suffix: .tex, .py, .m)")  # fmt: skip
+    derive.add_argument("--out", metavar="FILE", help="write to FILE (default: standard output)")
+    derive.set_defaults(func=cmd_derive)
+
+
+def cmd_derive(args: argparse.Namespace) -> int:
+    """``spacearm derive``: derive, check against Pinocchio, write (exit 0; a failed check is exit 3)."""
+    from .. import progress
+    from ..atomic import write_text_atomic
+    from ..symbolic.derive import MAX_DERIVE_DOF, DeriveLimitError, derive, estimated_seconds
+
+    check_outputs({"--out": args.out}, inputs=[args.urdf])
+    fmt = args.format or _SUFFIX_FORMATS.get(Path(args.out).suffix.lower(), "text") if args.out else args.format
+    fmt = fmt or "text"
+    name = "tau_model"
+    if fmt == "matlab" and args.out:
+        name = Path(args.out).stem
+        if not name.isidentifier():
+            raise UsageError(f"--out {args.out!r}: a MATLAB function file's name must be an identifier (tau_arm.m)")
+    floating = floating_robot(args)
+    if floating is not None:
+        raise UsageError(
+            "--base floating: derive does not build the reduced free-floating model yet (only --base fixed)"
+        )
+    robot = motion_robot(args)
+    n = robot.model.nv
+    if n > MAX_DERIVE_DOF:
+        raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
+    if args.joint is not None and not 1 <= args.joint <= n:
+        raise UsageError(f"--joint {args.joint}: expected a joint from 1 to {n}")
+    progress.configure(True)
+    progress.stage(f"deriving {n} joints with SymPy and checking them against Pinocchio")
+    dynamics = derive(robot, gravity=gravity_option(args), numbers=args.numbers)
+    from ..symbolic.codegen import render
+
+    text = render(dynamics, fmt, args.joint, name)
+    if args.out:
+        write_text_atomic(args.out, text)
+    else:
+        sys.stdout.write(text)
+    return 0

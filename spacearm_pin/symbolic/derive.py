@@ -1,0 +1,412 @@
+"""``spacearm derive``: tau = M(q) qdd + C(q, qd) qd + g(q) of a URDF tree, in closed form (SymPy).
+
+Method (Lagrange, written from the body Jacobians):
+
+- every body's Jacobian column is built in that body's own frame (:mod:`.kinematics`), so a
+  column depends only on the joints between its joint and the body, and rotations about one
+  axis compose into the sum of their angles (``sin(q2 + q3)``) by construction;
+- ``M_ij = sum_e m_e v_ei . v_ej + w_ei^T I_e w_ej`` over the mass elements (links, with those
+  fixed to them), expanded, then brought to a canonical form by one cheap identity, products of
+  sines and cosines to sums (:func:`canonical`): every term is then a product of parameters
+  times ``sin`` or ``cos`` of an integer combination of joint angles, so equal expressions have
+  equal terms (no ``simplify()``);
+- the velocity terms from Christoffel symbols of M (derivatives of canonical terms stay
+  canonical), grouped by the rate products ``qd_j qd_k`` (j <= k);
+- gravity from the potential ``-sum_e m_e g^T r_e`` of the CoMs in the root frame.
+
+Every result is checked against Pinocchio (RNEA) on seeded states before it is returned
+(:func:`check_against_pinocchio`); a mismatch is a :class:`DeriveBugError` (exit 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import sympy as sp
+
+from ..exceptions import SpacearmError, SpacearmRuntimeError
+from ..model.params import read_urdf_params
+from .kinematics import Chain, MassElement, tree
+from .symbols import ParameterTable, joint_symbols, parameter_table
+
+#: Largest number of moving joints ``derive`` accepts (its time grows about 4x per joint:
+#: measured 0.6 s for the arm (3), see :func:`estimated_seconds`).
+MAX_DERIVE_DOF = 6
+#: Seeded states on which every derived expression is checked against Pinocchio.
+CHECK_STATES = 12
+#: Seed of those states.
+CHECK_SEED = 20190107
+#: Relative tolerance of that check (to the largest reference torque), and its absolute floor [N m].
+CHECK_RTOL, CHECK_ATOL = 1e-9, 1e-9
+
+
+class DeriveLimitError(SpacearmError):
+    """More moving joints than ``derive`` handles.
+
+    Attributes:
+        dof: the robot's number of moving joints.
+        limit: :data:`MAX_DERIVE_DOF`.
+        estimate_s: estimated time [s] it would take.
+    """
+
+    def __init__(self, dof: int, limit: int, estimate_s: float):
+        self.dof, self.limit, self.estimate_s = dof, limit, estimate_s
+        super().__init__(
+            f"derive: {dof} moving joints, expected at most {limit} (estimated {estimate_s:.3g} s and expressions "
+            "too long to read); use verify's numeric hint, or a sub-chain of the robot"
+        )
+
+
+class DeriveBugError(SpacearmRuntimeError):
+    """A derived expression disagrees with Pinocchio: a bug of ``derive``, never printed.
+
+    Attributes:
+        joint: the joint (1-based) that disagrees.
+        error: the largest absolute difference [N m or N].
+    """
+
+    def __init__(self, joint: int, error: float, state: str):
+        self.joint, self.error = joint, error
+        super().__init__(
+            f"derive: internal error (a bug, please report it): the derived equation of joint {joint} differs "
+            f"from Pinocchio by {error:.3g} at {state}; nothing was written"
+        )
+
+
+def estimated_seconds(dof: int) -> float:
+    """Rough time [s] of a symbolic derivation of ``dof`` joints (measured on the arm, x4 per joint)."""
+    return 0.6 * 4.0 ** (dof - 3)
+
+
+@dataclass(frozen=True)
+class SymbolicDynamics:
+    """tau = M(q) qdd + C(q, qd) qd + g(q), each entry a SymPy expression.
+
+    Attributes:
+        q, qd, qdd: joint symbols (:func:`~.symbols.joint_symbols`), Pinocchio's order.
+        M: mass matrix (n, n), symmetric, in q and the parameters.
+        velocity: per joint i, ``{(j, k): coefficient}`` of ``qd_j qd_k`` (0-based, j <= k).
+        gravity: per joint, g_i(q) [N m or N].
+        parameters: parameter name -> URDF value (empty with numbers substituted).
+        symbols: parameter name -> symbol.
+        joint_names: the URDF's moving joint names, Pinocchio's order.
+        arm: True for the paper's arm (the paper's notation when printed).
+        robot_name: the URDF's robot name.
+        gravity_vector: gravity [m/s^2] in the root frame, shape (3,).
+        base: ``fixed`` or ``floating``.
+    """
+
+    q: tuple[sp.Symbol, ...]
+    qd: tuple[sp.Symbol, ...]
+    qdd: tuple[sp.Symbol, ...]
+    M: sp.Matrix
+    velocity: tuple[dict[tuple[int, int], sp.Expr], ...]
+    gravity: tuple[sp.Expr, ...]
+    parameters: dict[str, float]
+    symbols: dict[str, sp.Symbol]
+    joint_names: tuple[str, ...]
+    arm: bool
+    robot_name: str
+    gravity_vector: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    base: str = "fixed"
+    values: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.q)
+
+    @property
+    def tau(self) -> tuple[sp.Expr, ...]:
+        """tau_i = sum_j M_ij qdd_j + sum_{j<=k} h_ijk qd_j qd_k + g_i, one expression per joint."""
+        return tuple(
+            sum((self.M[i, j] * self.qdd[j] for j in range(self.n)), sp.Integer(0))
+            + sum((c * self.qd[j] * self.qd[k] for (j, k), c in self.velocity[i].items()), sp.Integer(0))
+            + self.gravity[i]
+            for i in range(self.n)
+        )
+
+    def numeric(self) -> SymbolicDynamics:
+        """The same equations with the URDF's values substituted (Floats)."""
+        subs = {self.symbols[name]: sp.Float(value, 17) for name, value in self.values.items()}
+        return replace(
+            self,
+            M=self.M.xreplace(subs).applyfunc(sp.expand),
+            velocity=tuple({key: sp.expand(c.xreplace(subs)) for key, c in row.items()} for row in self.velocity),
+            gravity=tuple(sp.expand(g.xreplace(subs)) for g in self.gravity),
+            parameters={},
+            symbols={},
+        )
+
+
+def canonical(expr: sp.Expr) -> sp.Expr:
+    """``expr`` expanded with every product of sines and cosines turned into a sum.
+
+    The result is a sum of (parameters) x ``sin``/``cos`` of integer combinations of the angles, a
+    form in which two equal expressions have the same terms. The product-to-sum identities are
+    applied factor by factor on a table of (kind, angle) -> coefficient (SymPy's ``TR8`` does the
+    same on expression trees, 100x slower on the products of a 6-joint robot).
+    """
+    expr = sp.expand(expr)
+    if not expr.has(sp.sin, sp.cos):
+        return expr
+    total: dict[tuple[str, sp.Expr], list[sp.Expr]] = {}
+    for term in sp.Add.make_args(expr):
+        rest: list[sp.Expr] = []
+        partial: dict[tuple[str, sp.Expr], sp.Rational] = {("1", sp.Integer(0)): sp.Integer(1)}
+        for factor in sp.Mul.make_args(term):
+            base, exp = factor.as_base_exp()
+            if isinstance(base, (sp.sin, sp.cos)) and exp.is_Integer and exp > 0:
+                kind = "sin" if isinstance(base, sp.sin) else "cos"
+                for _ in range(int(exp)):
+                    partial = _times(partial, kind, base.args[0])
+            else:
+                rest.append(factor)
+        coefficient = sp.Mul(*rest)
+        for key, c in partial.items():
+            total.setdefault(key, []).append(c * coefficient)
+    out = []
+    for (kind, angle), parts in total.items():
+        function = {"1": lambda _: sp.Integer(1), "sin": sp.sin, "cos": sp.cos}[kind]
+        out.append(sp.expand(sp.Add(*parts)) * function(angle))
+    return sp.expand(sp.Add(*out))
+
+
+def _trig(kind: str, angle: sp.Expr) -> tuple[str, sp.Expr, int]:
+    """``kind(angle)`` normalised: a positive leading sign, sin 0 = 0, cos 0 = 1 -> (kind, angle, sign)."""
+    angle = sp.expand(angle)
+    if angle == 0:
+        return ("1", sp.Integer(0), 1) if kind != "sin" else ("1", sp.Integer(0), 0)
+    if angle.could_extract_minus_sign():
+        return (kind, -angle, -1 if kind == "sin" else 1)
+    return (kind, angle, 1)
+
+
+def _times(
+    partial: dict[tuple[str, sp.Expr], sp.Rational], kind: str, angle: sp.Expr
+) -> dict[tuple[str, sp.Expr], sp.Rational]:
+    """The table ``partial`` (a sum of c * kind(angle)) multiplied by ``kind(angle)``."""
+    out: dict[tuple[str, sp.Expr], sp.Rational] = {}
+    half = sp.Rational(1, 2)
+
+    def add(k: str, a: sp.Expr, c: sp.Rational) -> None:
+        k, a, sign = _trig(k, a)
+        if sign:
+            out[(k, a)] = out.get((k, a), sp.Integer(0)) + sign * c
+
+    for (k2, a2), c in partial.items():
+        if k2 == "1":
+            add(kind, angle, c)
+        elif k2 == "cos" and kind == "cos":
+            add("cos", a2 - angle, half * c)
+            add("cos", a2 + angle, half * c)
+        elif k2 == "sin" and kind == "sin":
+            add("cos", a2 - angle, half * c)
+            add("cos", a2 + angle, -half * c)
+        elif k2 == "sin":  # sin a2 cos angle
+            add("sin", a2 + angle, half * c)
+            add("sin", a2 - angle, half * c)
+        else:  # cos a2 sin angle
+            add("sin", angle + a2, half * c)
+            add("sin", angle - a2, half * c)
+    return {key: c for key, c in out.items() if c != 0}
+
+
+def _columns(chain: Chain, element: MassElement, n: int) -> list[tuple[sp.Matrix, sp.Matrix] | None]:
+    """Per joint: (linear velocity of the CoM, angular velocity) columns in the body's frame, or None."""
+    out: list[tuple[sp.Matrix, sp.Matrix] | None] = []
+    for j in range(n):
+        if not chain.is_ancestor(j, element.body):
+            out.append(None)
+            continue
+        joint = chain.joints[j]
+        axis = (chain.rotation(j, element.body).T * joint.axis).applyfunc(sp.expand)
+        if joint.prismatic:
+            out.append((axis, sp.zeros(3, 1)))
+        else:
+            arm = chain.origin_in(j, element.body) + element.com
+            out.append((axis.cross(arm).applyfunc(sp.expand), axis))
+    return out
+
+
+def derive(
+    robot: object,
+    *,
+    base: str = "fixed",
+    gravity: tuple[float, float, float] | np.ndarray | None = None,
+    numbers: bool = False,
+    satellite: object | None = None,
+    check: bool = True,
+) -> SymbolicDynamics:
+    """Derive tau = M(q) qdd + C(q, qd) qd + g(q) of a robot, in its parameters' symbols.
+
+    Args:
+        robot: a loaded :class:`~spacearm_pin.model.robot.Robot` (its joint order is Pinocchio's).
+        base: ``fixed`` (the root link welded to the world); ``floating`` is not derived here yet.
+        gravity: gravity [m/s^2] in the root frame, shape (3,); ``None`` is zero (micro-gravity).
+        numbers: substitute the URDF's values before deriving (faster on large robots).
+        satellite: the satellite parameters for ``base="floating"``.
+        check: check against Pinocchio on seeded states (on by default; a mismatch is a bug).
+
+    Raises:
+        DeriveLimitError: more than :data:`MAX_DERIVE_DOF` moving joints.
+        DeriveBugError: the result disagrees with Pinocchio.
+    """
+    if base != "fixed":
+        raise SpacearmError(
+            f"derive: base {base!r}: only 'fixed' is derived (the floating reduction is not implemented)"
+        )
+    order = [str(name) for name in robot.joint_names]  # type: ignore[attr-defined]
+    n = len(order)
+    if n > MAX_DERIVE_DOF:
+        raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
+    params = read_urdf_params(robot.path)  # type: ignore[attr-defined]
+    table = parameter_table(params)
+    if numbers:
+        table = _numeric_table(table)
+    q, qd, qdd = joint_symbols(n)
+    joints, elements = tree(params, order, table)
+    chain = Chain(joints, q)
+    mass = sp.zeros(n, n)
+    for element in elements:
+        columns = _columns(chain, element, n)
+        for i in range(n):
+            ci = columns[i]
+            if ci is None:
+                continue
+            for j in range(i, n):
+                cj = columns[j]
+                if cj is None:
+                    continue
+                mass[i, j] += element.mass * ci[0].dot(cj[0]) + (ci[1].T * element.inertia * cj[1])[0, 0]
+    for i in range(n):
+        for j in range(i, n):
+            mass[i, j] = canonical(mass[i, j])
+            mass[j, i] = mass[i, j]
+    velocity = _velocity_terms(mass, q)
+    g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float).reshape(3)
+    gvec = sp.Matrix([_exact_or_float(v) for v in g])
+    potential = sp.Integer(0)
+    if np.any(g != 0.0):
+        for element in elements:
+            potential -= element.mass * gvec.dot(chain.world_position(element.body, element.com))
+    grav = tuple(canonical(sp.diff(potential, q[i])) for i in range(n))
+    result = SymbolicDynamics(
+        q=q, qd=qd, qdd=qdd, M=mass, velocity=velocity, gravity=grav,
+        parameters=dict(table.values), symbols=dict(table.symbols), joint_names=tuple(order), arm=table.arm,
+        robot_name=params.name, gravity_vector=(float(g[0]), float(g[1]), float(g[2])),
+        values=dict(table.values),
+    )  # fmt: skip
+    if numbers:
+        result = _chopped(result)
+    if check:
+        check_against_pinocchio(result, robot)
+    return result
+
+
+def _exact_or_float(value: float) -> sp.Expr:
+    return sp.Integer(int(value)) if float(value).is_integer() else sp.Float(value, 17)
+
+
+def _velocity_terms(mass: sp.Matrix, q: tuple[sp.Symbol, ...]) -> tuple[dict[tuple[int, int], sp.Expr], ...]:
+    """Per joint i, the coefficient of qd_j qd_k (j <= k) from the Christoffel symbols of M."""
+    n = len(q)
+    dm = [[[sp.diff(mass[i, j], q[k]) for k in range(n)] for j in range(n)] for i in range(n)]
+    rows = []
+    for i in range(n):
+        row: dict[tuple[int, int], sp.Expr] = {}
+        for j in range(n):
+            for k in range(j, n):
+                gamma = dm[i][j][k] - dm[j][k][i] / 2
+                if k != j:
+                    gamma += dm[i][k][j] - dm[k][j][i] / 2
+                coefficient = sp.expand(gamma)
+                if coefficient != 0:
+                    row[(j, k)] = coefficient
+        rows.append(row)
+    return tuple(rows)
+
+
+def _numeric_table(table: ParameterTable) -> ParameterTable:
+    subs = {table.symbols[name]: sp.Float(value, 17) for name, value in table.values.items()}
+    return replace(
+        table,
+        mass={k: v.xreplace(subs) for k, v in table.mass.items()},
+        com={k: v.xreplace(subs) for k, v in table.com.items()},
+        inertia={k: v.xreplace(subs) for k, v in table.inertia.items()},
+        translation={k: v.xreplace(subs) for k, v in table.translation.items()},
+    )
+
+
+#: Float coefficients below this fraction of an expression's largest are rounding residue (--numbers).
+CHOP_RELATIVE = 1e-13
+
+
+def _chop(expr: sp.Expr) -> sp.Expr:
+    terms = sp.Add.make_args(sp.expand(expr))
+    coefficients = [abs(float(t.as_coeff_Mul()[0])) for t in terms]
+    if not coefficients:
+        return expr
+    floor = CHOP_RELATIVE * max(coefficients)
+    return sp.Add(*[t for t, c in zip(terms, coefficients, strict=True) if c > floor])
+
+
+def _chopped(result: SymbolicDynamics) -> SymbolicDynamics:
+    return replace(
+        result,
+        M=result.M.applyfunc(_chop),
+        velocity=tuple({key: _chop(c) for key, c in row.items()} for row in result.velocity),
+        gravity=tuple(_chop(g) for g in result.gravity),
+        parameters={},
+        symbols={},
+    )
+
+
+def check_against_pinocchio(result: SymbolicDynamics, robot: object) -> None:
+    """Evaluate the equations on seeded states and compare with Pinocchio's RNEA.
+
+    Raises:
+        DeriveBugError: a joint differs by more than ``CHECK_RTOL`` of the largest torque + ``CHECK_ATOL``.
+    """
+    import pinocchio as pin
+
+    from ..model.batch import configuration_from_angles
+
+    model = robot.model  # type: ignore[attr-defined]
+    model = model.copy()
+    model.gravity = pin.Motion(np.concatenate([np.asarray(result.gravity_vector), np.zeros(3)]))
+    data = model.createData()
+    rng = np.random.default_rng(CHECK_SEED)
+    n = result.n
+    states = rng.uniform(-2.0, 2.0, size=(3, CHECK_STATES, n))
+    function = lambdified(result)
+    mine = function(states[0], states[1], states[2])
+    for s in range(CHECK_STATES):
+        config = configuration_from_angles(model, states[0][s : s + 1])[0]
+        ref = pin.rnea(model, data, config, states[1][s], states[2][s])
+        scale = max(float(np.max(np.abs(ref))), 1.0)
+        error = np.abs(mine[s] - ref)
+        bad = np.flatnonzero(~(error <= CHECK_RTOL * scale + CHECK_ATOL))
+        if bad.size:
+            j = int(bad[0])
+            state = f"q={states[0][s].round(4).tolist()}, qd={states[1][s].round(4).tolist()}, seed {CHECK_SEED}"
+            raise DeriveBugError(j + 1, float(error[j]), state)
+
+
+def lambdified(result: SymbolicDynamics):
+    """A numpy function ``tau(q, qd, qdd)`` on arrays (N, n) -> (N, n), parameters at their URDF values."""
+    subs = {
+        result.symbols[name]: sp.Float(value, 17) for name, value in result.values.items() if name in result.symbols
+    }
+    exprs = [t.xreplace(subs) for t in result.tau]
+    args = [*result.q, *result.qd, *result.qdd]
+    raw = sp.lambdify(args, exprs, modules="numpy", cse=True)
+    n = result.n
+
+    def function(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        cols = [q[:, i] for i in range(n)] + [qd[:, i] for i in range(n)] + [qdd[:, i] for i in range(n)]
+        values = raw(*cols)
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), (q.shape[0],)) for v in values], axis=1)
+
+    return function
