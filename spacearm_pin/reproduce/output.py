@@ -198,6 +198,10 @@ def _markdown(claims: list[Claim], report: dict[str, Any]) -> str:
     shown: set[str] = set()
     for c in claims:
         lines += ["", f"## {c.section}: {c.claim}", "", f"**{c.verdict}.** {c.evidence.rstrip('.')}."]
+        if "equations_latex" in c.numbers:  # eq. (7): printed, corrected, difference
+            from .eq7_correction import markdown
+
+            lines += markdown(c.numbers["equations_latex"])
         for fig in dict.fromkeys(c.figures):
             lines.append(f"\n(figure `{fig}` above)" if fig in shown else f"\n![{fig}]({fig})")
             shown.add(fig)

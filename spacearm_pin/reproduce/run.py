@@ -55,6 +55,8 @@ COMPARE_START, COMPARE_GOAL = np.array([0.0, 0.3, -0.4]), np.array([2.0, 0.9, 0.
 PAPER_SIM_FIGURE, SPIN_FIGURE = "fig2_4_paper_vs_aba.png", "fig3_qd1_spinning.png"
 MISS_FIGURE, LIMITS_FIGURE = "fig5_miss_at_target.png", "planner_limits.png"
 MODEL_FIGURE = "table2_eq5_eq7.png"
+#: Eq. (7) printed, corrected and their difference, drawn with mathtext (reproduce/eq7_correction.py).
+EQ7_FIGURE = "eq7_corrected.png"
 #: The links of table 2 (the satellite's base_link is not one of them).
 MODEL_LINKS = ("link1", "link2", "link3")
 
@@ -161,6 +163,7 @@ def _dynamics_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]
     for claim in claims:
         if claim.id in ("table2-inertia", "eq7"):
             claim.figures.append(MODEL_FIGURE)
+    _eq7_corrected(claims, robot, folder)
     claims.append(
         Claim(
             "eq5", "1.4", "eq. (5) is the arm's kinetic energy", REFUTED if rel > 1e-3 else CAVEATS,
@@ -173,6 +176,17 @@ def _dynamics_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]
     out["structural"] = structural
     out["verify_seconds"] = report.seconds
     return out
+
+
+def _eq7_corrected(claims: list[Claim], robot, folder: Path) -> None:
+    """Eq. (7)'s claim gets the printed, corrected and difference equations (LaTeX, and a mathtext PNG)."""
+    from .eq7_correction import eq7_correction, render_png
+
+    found = eq7_correction(robot)
+    render_png(found, folder / EQ7_FIGURE)
+    claim = next(c for c in claims if c.id == "eq7")
+    claim.figures.append(EQ7_FIGURE)
+    claim.numbers["equations_latex"] = found
 
 
 def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:

@@ -103,14 +103,33 @@ def latex_model(path: str, robot: Any, symbols: str | None = None) -> SymbolicMo
         LatexModelError: see the module docstring.
         SymbolicModelError: a map value naming unknown symbols.
     """
+    overrides = load_symbol_map(symbols) if symbols is not None else {}
+    return SymbolicModel(path, robot, latex_expressions(_read(path), path, robot, overrides, symbols))
+
+
+def latex_expressions(
+    text: str, path: str, robot: Any, overrides: dict[str, str | float] | None = None, symbols: str | None = None
+) -> list[Any]:
+    """tau_1..tau_nv of a LaTeX text as SymPy expressions in the robot's symbols.
+
+    Args:
+        text: LaTeX holding one equation ``\\tau_i = ...`` per joint.
+        path: where the text comes from (for messages).
+        robot: the robot (its parameter names and number of joints).
+        overrides: normalised LaTeX name -> meaning, over the defaults (:mod:`.latex_symbols`).
+        symbols: the map's file name (for messages).
+
+    Raises:
+        LatexModelError: see the module docstring.
+    """
     import sympy as sp
 
     from ..symbolic.symbols import joint_symbols, parameter_table
 
+    overrides = overrides or {}
     nv = int(robot.model.nv)
     table = parameter_table(robot)
-    overrides = load_symbol_map(symbols) if symbols is not None else {}
-    equations = _by_joint(path, equations_from_latex(_read(path), path), nv)
+    equations = _by_joint(path, equations_from_latex(text, path), nv)
     parsed = [_parse(path, eq) for eq in equations]
     q, qd, qdd = joint_symbols(nv)
     local = {str(s): s for s in (*q, *qd, *qdd)} | dict(table.symbols)
@@ -139,4 +158,4 @@ def latex_model(path: str, robot: Any, symbols: str | None = None) -> SymbolicMo
         expr.xreplace({sp.Symbol(f"X_{{{k}}}"): meanings[name] for k, name in enumerate(names)})
         for expr, names in parsed
     ]
-    return SymbolicModel(path, robot, expressions)
+    return expressions
