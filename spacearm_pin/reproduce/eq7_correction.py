@@ -86,15 +86,17 @@ def eq7_correction(robot: Any) -> dict[str, Any]:
     out: dict[str, Any] = {
         "printed": [PRINTED],
         "checked": bool(checked),
-        "source": "spacearm derive (tau2, symbolic in the arm's parameters), the paper-style form checked equal to it",
+        "source": "spacearm derive's tau2, symbolic in the arm's parameters; the paper-style form checked equal to it",
     }
     if checked:
         out |= {"corrected": list(CORRECTED), "difference": [t for t, _ in DIFFERENCE]}
         out["difference_notes"] = [note for _, note in DIFFERENCE]
         return out
     names = {s: latex_parameter(str(s)) for s in derived.free_symbols if not str(s).startswith("q")}
-    names |= {sp.Symbol(f"{p}{i}", real=True): t for i in (1, 2, 3) for p, t in (
-        ("q", rf"\theta_{{{i}}}"), ("qd", rf"\dot{{\theta}}_{{{i}}}"), ("qdd", rf"\ddot{{\theta}}_{{{i}}}"))}  # fmt: skip
+    for i in (1, 2, 3):
+        names[sp.Symbol(f"q{i}", real=True)] = rf"\theta_{{{i}}}"
+        names[sp.Symbol(f"qd{i}", real=True)] = rf"\dot{{\theta}}_{{{i}}}"
+        names[sp.Symbol(f"qdd{i}", real=True)] = rf"\ddot{{\theta}}_{{{i}}}"
     out |= {
         "corrected": [sp.latex(derived, symbol_names=names)],
         "difference": [sp.latex(sp.expand(derived - printed), symbol_names=names)],

@@ -110,10 +110,10 @@ def latex_model(path: str, robot: Any, symbols: str | None = None) -> SymbolicMo
 def latex_expressions(
     text: str, path: str, robot: Any, overrides: dict[str, str | float] | None = None, symbols: str | None = None
 ) -> list[Any]:
-    """tau_1..tau_nv of a LaTeX text as SymPy expressions in the robot's symbols.
+    r"""tau_1..tau_nv of a LaTeX text as SymPy expressions in the robot's symbols.
 
     Args:
-        text: LaTeX holding one equation ``\\tau_i = ...`` per joint.
+        text: LaTeX holding one equation ``\tau_i = ...`` per joint.
         path: where the text comes from (for messages).
         robot: the robot (its parameter names and number of joints).
         overrides: normalised LaTeX name -> meaning, over the defaults (:mod:`.latex_symbols`).
