@@ -174,7 +174,10 @@ def equations_from_latex(text: str, path: str) -> list[Equation]:
             if match:
                 if current is not None:
                     found.append(Equation(joint, _last_side(" ".join(current)), start))
-                joint, start = int(match.group(1) or match.group(2)), line_no + piece[: match.start()].count("\n")
+                joint, start = (
+                    int(match.group(1) or match.group(2)),
+                    line_no + piece[: len(piece) - len(piece.lstrip())].count("\n"),
+                )
                 current = [cleaned[match.end() :]]
             elif current is not None and cleaned.strip():
                 current.append(cleaned)
