@@ -1,4 +1,4 @@
-"""``--model eqs.tex``: the paper's eqs. (6)-(8) as typeset give ``--model paper``'s verdicts; the text steps; errors."""
+"""``--model eqs.tex``: the paper's eqs. (6)-(8) as typeset give ``--model paper``'s verdicts; text steps; errors."""
 
 from __future__ import annotations
 
