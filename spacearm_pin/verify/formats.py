@@ -1,8 +1,9 @@
 """``--model`` in the user's own formats: SymPy (``file.py:NAME``), LaTeX (``eqs.tex``), Octave (``tau.m``).
 
 :func:`model_in_user_format` is the loader's first step (:func:`~.loader.model_from_spec`): it
-returns a model for the three formats and ``None`` for everything else (a Python function or
-module, handled by the loader as before).
+returns a model for the three formats, and for ``MODULE:FUNCTION`` / ``file.py:FUNCTION`` (the
+module imported once, so the function is the loader's as before); ``None`` for everything else
+(built-in names, modules of named parts: the loader's).
 
 * ``*.tex`` -> :func:`~.latex_model.latex_model` (with ``--symbols``);
 * ``*.m`` -> :class:`~.octave_model.OctaveModel`;
@@ -59,12 +60,20 @@ def model_in_user_format(spec: str, robot: Any, symbols: str | None = None) -> D
     target, sep, attr = spec.rpartition(":")
     if not sep or not target or not attr:
         return None
-    from .loader import import_target
+    from .loader import ModelSpecError, import_target
     from .sympy_model import is_sympy_object, sympy_model_from_spec, takes_no_arguments
 
+    # imported once: a file's import may change the working folder (the loader's rules, kept here)
     value = getattr(import_target(spec, target), attr, None)
     if value is None:
-        return None  # the loader says so
+        raise ModelSpecError(spec, f"{target} has no attribute {attr!r}")
     if is_sympy_object(value) or (callable(value) and takes_no_arguments(value)):
         return sympy_model_from_spec(spec, value, robot)
-    return None
+    if not callable(value):
+        raise ModelSpecError(
+            spec, f"{target}.{attr} is not callable (expected a function tau(q, qd, qdd), or a SymPy Matrix or list)"
+        )
+    nv = int(robot.model.nv)
+    if getattr(value, "batched", False):
+        return DynamicsModel(spec, nv, tau_batch=value)
+    return DynamicsModel(spec, nv, tau=value)
