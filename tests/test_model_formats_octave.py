@@ -166,3 +166,23 @@ def test_no_octave_process_or_folder_is_left_behind(tmp_path, arm_tau):
     assert session.process.poll() is not None and not os.path.exists(work)
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
+
+
+@needs_octave
+def test_a_hanging_function_is_bounded_by_the_timeout(tmp_path, monkeypatch):
+    import numpy as np
+
+    from spacearm_pin.verify import octave_model
+    from spacearm_pin.verify.models import ModelError
+
+    path = tmp_path / "slow.m"
+    path.write_text("function tau = slow(q, qd, qdd)\n  pause(30);\n  tau = q;\nend\n")
+    monkeypatch.setattr(octave_model, "CALL_TIMEOUT", 1.0)
+    monkeypatch.setattr(octave_model, "TIMEOUT_PER_STATE", 0.0)
+    model = octave_model.OctaveModel(str(path), 3)
+    model.start()
+    process = model._session.process
+    zeros = np.zeros((2, 3))
+    with pytest.raises(ModelError, match="no answer within 1 s"):
+        model.inverse_dynamics(zeros, zeros, zeros)
+    assert process.poll() is not None  # the hanging Octave was ended

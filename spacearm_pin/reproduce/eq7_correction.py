@@ -109,7 +109,8 @@ def eq7_correction(robot: Any) -> dict[str, Any]:
 def markdown(found: dict[str, Any]) -> list[str]:
     """Lines of ``report.md``: the three equations as LaTeX display math."""
     lines = ["", "Eq. (7) as printed:", "", "$$", r"\tau_2 = " + " ".join(found["printed"]), "$$"]
-    lines += ["", f"Corrected ({found['source']}):", "", "$$", r"\tau_2 = " + " ".join(found["corrected"]), "$$"]
+    lines += ["", f"Corrected ({found['source']}; I_2 = I_{{2yy}}, I_3 = I_{{3yy}}, the README's reading of the scalar "
+              "I_i):", "", "$$", r"\tau_2 = " + " ".join(found["corrected"]), "$$"]  # fmt: skip
     lines += ["", "Corrected minus printed:", "", "$$", r"\Delta\tau_2 = " + " ".join(found["difference"]), "$$"]
     if found["difference_notes"]:
         lines += ["", "Term by term: " + "; ".join(found["difference_notes"]) + "."]
