@@ -91,8 +91,11 @@ def cmd_verify(args: argparse.Namespace) -> int:
             "(no gravity terms), its gravity part would fail by construction; expected no --gravity, or "
             "--model lagrange-euler (or your own model) to check gravity terms"
         )
+    if getattr(args, "symbols", None) is not None and not args.model.lower().endswith(".tex"):
+        raise UsageError(f"--symbols applies to a LaTeX model (--model FILE.tex), not to --model {args.model}")
     model_file = args.model.rpartition(":")[0] if ":" in args.model else args.model
-    check_outputs({"--report": args.report}, inputs=[urdf, model_file])
+    inputs = [urdf, model_file] + ([args.symbols] if getattr(args, "symbols", None) else [])
+    check_outputs({"--report": args.report}, inputs=inputs)
     # The user's model may change the working folder: the report's path is fixed before it runs.
     report_path = os.path.abspath(args.report) if args.report else None
     checks = args.checks if args.checks is not None else frozenset({"joints", "diagnosis", "structure", "energy"})
@@ -104,7 +107,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
         if args.model in BUILTIN_MODELS:
             model = builtin_model(args.model, robot)
         else:
-            model = model_from_spec(args.model, robot.model.nv, BUILTIN_MODELS)
+            symbols = getattr(args, "symbols", None)
+            model = model_from_spec(args.model, robot.model.nv, BUILTIN_MODELS, robot=robot, symbols=symbols)
         reference = None
         if floating is not None:
             from ..verify.floating_reference import FloatingReference
