@@ -142,6 +142,10 @@ _ELSEWHERE = {
     "SweepSpecError": "sweep.spec",
     "SweepRuntimeError": "sweep.engine",
     "ResumeError": "sweep.results",
+    "SymbolsOptionError": "verify.formats",
+    "LatexModelError": "verify.latex_text",
+    "OctaveModelError": "verify.octave_model",
+    "SymbolicModelError": "verify.sympy_model",
 }
 
 
