@@ -360,12 +360,26 @@ def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:
     ]
 
 
+#: Targets [s] of ``spacearm derive`` (whole process): the arm symbolic, ur5 with --numbers.
+DERIVE_TARGETS = {"arm": 5.0, "ur5 --numbers": 60.0}
+
+
+def bench_derive() -> list[str]:
+    """Whole-process ``spacearm derive`` (derivation, check against Pinocchio, output) against its targets."""
+    runs = {"arm": ["derive"], "ur5 --numbers": ["derive", "--robot", "ur5", "--numbers"]}
+    lines = []
+    for label, argv in runs.items():
+        seconds = process_seconds(argv)
+        lines.append(f"derive {label}: {seconds:.1f} s whole process (target <= {DERIVE_TARGETS[label]:g} s)")
+    return lines
+
+
 def main() -> None:
     """Run the benchmarks asked for and print one line per figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=300_000)
     parser.add_argument("--repeat", type=int, default=3)
-    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "sweep"]
+    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "derive", "sweep"]
     parser.add_argument("--only", nargs="*", choices=names, help="benchmarks to run (sweep only when named)")
     parser.add_argument("--sweep-samples", type=int, default=200, help="random states per robot of the sweep")
     args = parser.parse_args()
@@ -382,6 +396,8 @@ def main() -> None:
         lines += bench_simulate(args.repeat)
     if "floating" in only:
         lines += bench_floating(args.repeat)
+    if "derive" in only:
+        lines += bench_derive()
     if "sweep" in only:
         lines += bench_sweep(args.sweep_samples)
     print("\n".join(lines))

@@ -249,7 +249,14 @@ def _verify(
             energy=energy,
             static=structure,
         )
+    failing = [j.joint for j in joints if not j.ok]
+    corrections = []
+    if diagnose and failing and given_reference is None:
+        from .correction import corrections_for
+
+        corrections = corrections_for(model, robot, failing)
     return VerificationReport(
+        corrections=corrections,
         model=model.name,
         urdf=robot.path,
         joint_names=robot.joint_names,

@@ -49,6 +49,7 @@ def report_to_dict(report: VerificationReport) -> dict[str, Any]:
             for t in jr.diagnosis
         ]
         entry["diagnosis_r2"] = jr.diagnosis_r2
+        entry["correction"] = next((c.to_dict() for c in report.corrections if c.joint == jr.joint), None)
         per_joint.append(entry)
     return {
         "pass": report.passed,
@@ -101,7 +102,16 @@ def _joint_lines(report: VerificationReport, jr: JointResult) -> list[str]:
             terms = " ".join(f"{'+' if t.coefficient >= 0 else '-'} {str(t).lstrip('-')}" for t in jr.diagnosis)
             r2 = f"{jr.diagnosis_r2:.4f}" if jr.diagnosis_r2 is not None else "-"
             lines.append(f"    hint (fit, R^2 {r2}): tau{jr.joint} residual (model - Pinocchio) ≈ {terms.lstrip('+ ')}")
+        lines += next((c.text_lines() for c in report.corrections if c.joint == jr.joint), [])
     return lines
+
+
+def correction_markdown(correction: Any) -> list[str]:
+    """A joint's correction in Markdown, its terms and corrected equation as LaTeX math."""
+    how = "exactly" if correction.exact else f"by a fit (R² {correction.fit_r2:.6f})"
+    out = ["", f"What the model has against the correct equation ({how}):", ""]
+    out += [f"- {t.kind}{f' (factor {t.factor})' if t.factor else ''}: $${t.latex}$$" for t in correction.terms]
+    return [*out, "", "Corrected:", "", f"$${correction.corrected_latex}$$", ""]
 
 
 def report_to_text(report: VerificationReport) -> str:
@@ -148,7 +158,8 @@ def report_to_markdown(report: VerificationReport) -> str:
         out.append(f"| {jr.joint} {_cell(jr.name)} | {'yes' if jr.ok else '**no**'} | {jr.scale:.4g} | {cells} |")
     for jr in report.failing:
         out += ["", f"## Joint {jr.joint} ({_cell(jr.name)})", ""]
-        out += [line.strip() for line in _joint_lines(report, jr)[1:]]
+        out += [line.strip() for line in _joint_lines(report, jr)[1:] if not line.startswith("     ")]
+        out += next((correction_markdown(c) for c in report.corrections if c.joint == jr.joint), [])
         out += ["", "| velocity term | max abs error |", "|---|---|"]
         out += [f"| {_pair_name(p)} | {e:.3g} |" for p, e in jr.pairs.items()]
         out += ["", "| acceleration term | max abs error |", "|---|---|"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from .diagnosis import Term
 from .states import StateSet
@@ -113,6 +114,8 @@ class VerificationReport:
         base: how the robot's base is treated (welded to the world, or free on its satellite).
         base_note: for a root link carrying several branches (legged robots, humanoids), what
             that treatment means; empty otherwise.
+        corrections: per failing joint, its :class:`~.correction.JointCorrection` in the robot's
+            symbols (robots within ``derive``'s limit, fixed base, with the diagnosis on).
     """
 
     model: str
@@ -128,6 +131,7 @@ class VerificationReport:
     seconds: float = 0.0
     base: str = BASE_TREATMENT
     base_note: str = ""
+    corrections: list[Any] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
