@@ -260,9 +260,7 @@ def _recognise(
     return None, None
 
 
-def _reading(
-    model_value: float, c: sp.Expr, key: sp.Expr, correct: dict[sp.Expr, sp.Expr], dyn: SymbolicDynamics
-) -> str:
+def _reading(model_value: float, c: sp.Expr, dyn: SymbolicDynamics) -> str:
     """The model's coefficient as the correct one with one parameter for another, in words, or ''."""
     subs = {dyn.symbols[n]: v for n, v in dyn.values.items() if n in dyn.symbols}
     if c == 0 or not subs:
