@@ -28,7 +28,7 @@ import sympy as sp
 from ..symbolic.derive import SymbolicDynamics, canonical
 
 #: Seeded states of the fit, and their seed.
-FIT_STATES, FIT_SEED = 3000, 1234
+FIT_STATES, FIT_SEED = 1500, 1234
 #: A fitted coefficient differs from the correct one beyond this fraction of the joint's largest.
 DIFFERENCE_RTOL = 1e-6
 #: Relative tolerance of recognising a number as a rational times a parameter product.
@@ -272,8 +272,8 @@ def _reading(model_value: float, c: sp.Expr, dyn: SymbolicDynamics) -> str:
                 return f"{new} for {old}"
     difference = model_value - float(c.xreplace(subs))
     present = sorted(c.free_symbols, key=lambda x: x.name)
-    for old in present:
-        for new in dyn.symbols.values():
+    for old in present:  # a parameter of the same kind first: an inertia for an inertia, a length for a length
+        for new in sorted(dyn.symbols.values(), key=lambda x: x.name[0] != old.name[0]):
             if new != old and _match(float((new - old).xreplace(subs)), difference):
                 return f"{new} for {old}"
     return ""
@@ -289,6 +289,23 @@ def _length_swaps(dyn: SymbolicDynamics) -> list[tuple[sp.Symbol, sp.Symbol]]:
 
 def _rate_part(key: sp.Expr) -> sp.Expr:
     return sp.Mul(*[f for f in sp.Mul.make_args(key) if not isinstance(f, (sp.sin, sp.cos))])
+
+
+_PRODUCTS: dict[tuple[tuple[str, float], ...], list[tuple[sp.Expr, float]]] = {}
+
+
+def _all_products(dyn: SymbolicDynamics) -> list[tuple[sp.Expr, float]]:
+    """Every product of one to three parameters with its value (built once per parameter set)."""
+    key = tuple((n, v) for n, v in dyn.values.items() if n in dyn.symbols)
+    if key not in _PRODUCTS:
+        items = [(dyn.symbols[n], v) for n, v in key]
+        out = []
+        for degree in (1, 2, 3):
+            for combo in itertools.combinations_with_replacement(items, degree):
+                out.append((sp.Mul(*[c[0] for c in combo]), float(np.prod([c[1] for c in combo]))))
+        _PRODUCTS.clear()
+        _PRODUCTS[key] = out
+    return _PRODUCTS[key]
 
 
 def _product_groups(
@@ -314,9 +331,7 @@ def _product_groups(
         group([c for k, c in correct.items() if _rate_part(k) == rate]),
         group(list(correct.values())),
     ]
-    symbols = list(dyn.symbols.values())
-    products = [sp.Mul(*combo) for d in (1, 2, 3) for combo in itertools.combinations_with_replacement(symbols, d)]
-    groups.append(group(products))
+    groups.append([(m, v) for m, v in _all_products(dyn) if m not in seen])
     return [[(m, v) for m, v in g if v != 0.0] for g in groups]
 
 
@@ -387,6 +402,24 @@ def _states(
     return q, qd, qdd
 
 
+def _least_squares(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Min |a x - b| by the normal equations, columns scaled to unit norm (the state terms are
+    sines and cosines times rate monomials of order one on the fit's states: well conditioned);
+    an SVD when they are singular (a slip term equal to another on these states).
+    """
+    norms = np.linalg.norm(a, axis=0)
+    norms[norms == 0.0] = 1.0
+    scaled = a / norms
+    gram = scaled.T @ scaled
+    try:
+        x = np.linalg.solve(gram, scaled.T @ b)
+        if np.linalg.cond(gram) > 1e10:
+            raise np.linalg.LinAlgError("ill-conditioned")
+    except np.linalg.LinAlgError:
+        x = np.linalg.lstsq(scaled, b, rcond=None)[0]
+    return x / norms
+
+
 def corrections(
     model: Any,
     dyn: SymbolicDynamics,
@@ -421,10 +454,10 @@ def corrections(
         lo = np.full(n, -np.pi) if lower is None else np.maximum(lower, -np.pi)
         hi = np.full(n, np.pi) if upper is None else np.minimum(upper, np.pi)
         keys = list(correct) + _slip_terms(correct, dyn, prismatic or set())
-        q, qd, qdd = _states(dyn, lo, hi, max(FIT_STATES, 3 * len(keys)))
+        q, qd, qdd = _states(dyn, lo, hi, max(FIT_STATES, 2 * len(keys)))
         a = _evaluate_terms(keys, dyn, q, qd, qdd)
         b = np.asarray(model.inverse_dynamics(q, qd, qdd), dtype=float)[:, i]
-        coef, *_ = np.linalg.lstsq(a, b, rcond=None)
+        coef = _least_squares(a, b)
         residual = b - a @ coef
         r2 = 1.0 - float(residual @ residual) / max(float(b @ b), 1e-300)
         fitted = {k: float(c) for k, c in zip(keys, coef, strict=True)}
