@@ -106,7 +106,7 @@ def test_a_correct_model_has_no_correction(variant):
 
 
 def test_symbolic_model_is_compared_exactly(variant):
-    robot, dyn = variant
+    _, dyn = variant
     s = dyn.symbols
     import sympy as sp
 

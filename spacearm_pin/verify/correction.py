@@ -403,9 +403,10 @@ def _states(
 
 
 def _least_squares(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Min |a x - b| by the normal equations, columns scaled to unit norm (the state terms are
-    sines and cosines times rate monomials of order one on the fit's states: well conditioned);
-    an SVD when they are singular (a slip term equal to another on these states).
+    """Min |a x - b| by the normal equations, columns scaled to unit norm.
+
+    The state terms are sines and cosines times rate monomials of order one on the fit's states,
+    well conditioned; an SVD when they are singular (a slip term equal to another on these states).
     """
     norms = np.linalg.norm(a, axis=0)
     norms[norms == 0.0] = 1.0
