@@ -129,7 +129,7 @@ class SymbolicDynamics:
 
     def numeric(self) -> SymbolicDynamics:
         """The same equations with the URDF's values substituted (Floats)."""
-        subs = {self.symbols[name]: sp.Float(value, 17) for name, value in self.values.items()}
+        subs = {self.symbols[name]: sp.Float(value, 17) for name, value in self.values.items() if name in self.symbols}
         return replace(
             self,
             M=self.M.xreplace(subs).applyfunc(sp.expand),

@@ -447,7 +447,11 @@ def corrections(
         correct = state_table(dyn.tau[i], dyn)
         if exact is not None:
             by_name = {s.name: s for s in [*dyn.q, *dyn.qd, *dyn.qdd, *dyn.symbols.values()]}
-            expr = sp.sympify(exact[i]).xreplace({s: by_name.get(s.name, s) for s in sp.sympify(exact[i]).free_symbols})
+            given = sp.sympify(exact[i])
+            expr = given.xreplace({s: by_name.get(s.name, s) for s in given.free_symbols})
+            if not dyn.symbols:  # the correct equation is in numbers (beyond 3 joints): so is the model's
+                values = dict(getattr(model, "parameter_values", {}))
+                expr = expr.xreplace({s: sp.Float(values[s.name], 17) for s in expr.free_symbols if s.name in values})
             found = state_table(expr, dyn)
             out.append(_compare(joint, correct, found, None, dyn, exact=True, r2=None))
             continue
