@@ -33,6 +33,8 @@ FIT_STATES, FIT_SEED = 1500, 1234
 DIFFERENCE_RTOL = 1e-6
 #: Relative tolerance of recognising a number as a rational times a parameter product.
 RECOGNISE_RTOL = 1e-7
+#: At most this many differing terms are listed per joint (the largest differences).
+MAX_TERMS = 16
 #: Small rationals tried as factors.
 FACTORS = sorted(
     {Fraction(p, q) for p in range(-4, 5) for q in (1, 2, 3, 4) if p != 0},
@@ -248,11 +250,17 @@ def _recognise(
                 swapped = c.xreplace({old: new})
                 if swapped != c and _match(float(swapped.xreplace(subs)), value):
                     return swapped, None
+    factors = np.array([float(f) for f in FACTORS])
     for group in _product_groups(key, correct, dyn):
-        for f in FACTORS:
-            for product, product_value in group:
-                if _match(value, float(f) * product_value):
-                    return sp.Rational(f.numerator, f.denominator) * product, None
+        if not group:
+            continue
+        values = np.array([v for _, v in group])
+        targets = factors[:, None] * values[None, :]  # (factor, product), factors in order of preference
+        hits = np.abs(value - targets) <= RECOGNISE_RTOL * np.maximum(abs(value), np.abs(targets))
+        if hits.any():
+            f_index, p_index = np.unravel_index(int(np.argmax(hits.ravel())), hits.shape)
+            f = FACTORS[int(f_index)]
+            return sp.Rational(f.numerator, f.denominator) * group[int(p_index)][0], None
     if c_value != 0.0:
         for f in FACTORS:
             if _match(value, float(f) * c_value):
@@ -402,6 +410,25 @@ def _states(
     return q, qd, qdd
 
 
+#: The fit's basis (state terms, states, their values) of the last few (equation, joint, ranges).
+_BASES: dict[tuple[int, int, bytes, bytes, tuple[int, ...]], tuple[Any, ...]] = {}
+_BASES_KEPT = 8
+
+
+def _fit_basis(
+    dyn: SymbolicDynamics, i: int, correct: dict[sp.Expr, sp.Expr], lo: np.ndarray, hi: np.ndarray, prismatic: set[int]
+) -> tuple[list[sp.Expr], tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    key = (id(dyn), i, lo.tobytes(), hi.tobytes(), tuple(sorted(prismatic)))
+    if key not in _BASES:
+        keys = list(correct) + _slip_terms(correct, dyn, prismatic)
+        states = _states(dyn, lo, hi, max(FIT_STATES, 2 * len(keys)))
+        if len(_BASES) >= _BASES_KEPT:
+            _BASES.pop(next(iter(_BASES)))
+        _BASES[key] = (dyn, keys, states, _evaluate_terms(keys, dyn, *states))  # dyn kept: its id stays unique
+    _, keys, states, values = _BASES[key]
+    return keys, states, values
+
+
 def _least_squares(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Min |a x - b| by the normal equations, columns scaled to unit norm.
 
@@ -458,9 +485,7 @@ def corrections(
         n = dyn.n
         lo = np.full(n, -np.pi) if lower is None else np.maximum(lower, -np.pi)
         hi = np.full(n, np.pi) if upper is None else np.minimum(upper, np.pi)
-        keys = list(correct) + _slip_terms(correct, dyn, prismatic or set())
-        q, qd, qdd = _states(dyn, lo, hi, max(FIT_STATES, 2 * len(keys)))
-        a = _evaluate_terms(keys, dyn, q, qd, qdd)
+        keys, (q, qd, qdd), a = _fit_basis(dyn, i, correct, lo, hi, prismatic or set())
         b = np.asarray(model.inverse_dynamics(q, qd, qdd), dtype=float)[:, i]
         coef = _least_squares(a, b)
         residual = b - a @ coef
@@ -487,6 +512,12 @@ def _compare(
 
     scale = max([abs(value(c)) for c in correct.values()] + [1e-300])
     keys = list(correct) + [k for k in (found or fitted or {}) if k not in correct]
+    if fitted is not None:  # the largest differences only: a fit of a model far off is no list of slips
+
+        def off(k: sp.Expr) -> float:
+            return abs(fitted.get(k, 0.0) - value(correct.get(k, sp.Integer(0))))
+
+        keys = sorted((k for k in keys if off(k) > DIFFERENCE_RTOL * scale), key=off, reverse=True)[:MAX_TERMS]
     terms: list[TermCorrection] = []
     keyed: dict[int, sp.Expr] = {}
     for key in keys:
@@ -547,6 +578,25 @@ def _compare(
 SYMBOLIC_CORRECTION_DOF = 3
 
 
+_DERIVED: dict[tuple[str, int, bytes], SymbolicDynamics] = {}
+
+
+def _derived(robot: Any) -> SymbolicDynamics:
+    """``derive`` of the robot at its gravity, kept for the last few URDFs (by path and modification time)."""
+    import os
+
+    from ..symbolic.derive import derive
+
+    pmodel = robot.model
+    gravity = np.asarray(pmodel.gravity.linear, dtype=float)
+    key = (str(robot.path), os.stat(robot.path).st_mtime_ns, gravity.tobytes())
+    if key not in _DERIVED:
+        if len(_DERIVED) >= 4:
+            _DERIVED.pop(next(iter(_DERIVED)))
+        _DERIVED[key] = derive(robot, gravity=gravity, numbers=pmodel.nv > SYMBOLIC_CORRECTION_DOF)
+    return _DERIVED[key]
+
+
 def corrections_for(model: Any, robot: Any, joints: list[int]) -> list[JointCorrection]:
     """The corrections of the failing ``joints`` (1-based) of a model on a fixed-base robot.
 
@@ -554,14 +604,14 @@ def corrections_for(model: Any, robot: Any, joints: list[int]) -> list[JointCorr
     joints (the numeric hint stays) or whose derivation fails (never a crash of the verifier).
     """
     from ..model.batch import check_one_dof_joints
-    from ..symbolic.derive import MAX_DERIVE_DOF, derive
+    from ..symbolic.derive import MAX_DERIVE_DOF
 
     pmodel = robot.model
     if not joints or pmodel.nv > MAX_DERIVE_DOF:
         return []
     try:
         check_one_dof_joints(pmodel)
-        dyn = derive(robot, gravity=np.asarray(pmodel.gravity.linear), numbers=pmodel.nv > SYMBOLIC_CORRECTION_DOF)
+        dyn = _derived(robot)
     except Exception:  # a derivation problem must not break a verification
         return []
     lower = np.asarray(pmodel.lowerPositionLimit, dtype=float)
