@@ -487,6 +487,8 @@ def corrections(
         hi = np.full(n, np.pi) if upper is None else np.minimum(upper, np.pi)
         keys, (q, qd, qdd), a = _fit_basis(dyn, i, correct, lo, hi, prismatic or set())
         b = np.asarray(model.inverse_dynamics(q, qd, qdd), dtype=float)[:, i]
+        if not np.all(np.isfinite(b)):
+            raise ValueError("the model is not finite on the fit's states")
         coef = _least_squares(a, b)
         residual = b - a @ coef
         r2 = 1.0 - float(residual @ residual) / max(float(b @ b), 1e-300)
@@ -626,4 +628,7 @@ def corrections_for(model: Any, robot: Any, joints: list[int]) -> list[JointCorr
                 prismatic.add(joint.idx_v)
     lo = np.where(np.isfinite(lo), lo, -np.pi)
     hi = np.where(np.isfinite(hi), hi, np.pi)
-    return corrections(model, dyn, joints, lower=lo, upper=hi, prismatic=prismatic)
+    try:
+        return corrections(model, dyn, joints, lower=lo, upper=hi, prismatic=prismatic)
+    except Exception:  # the model failing on the fit's states (its verdict stands): no correction
+        return []
