@@ -371,6 +371,17 @@ def bench_derive() -> list[str]:
     for label, argv in runs.items():
         seconds = process_seconds(argv)
         lines.append(f"derive {label}: {seconds:.1f} s whole process (target <= {DERIVE_TARGETS[label]:g} s)")
+    from spacearm_pin.model.robot import load_robot
+    from spacearm_pin.symbolic.derive import check_against_pinocchio, derive
+
+    robot = load_robot(with_visuals=False)
+    derive(robot, check=False)  # yourdfpy and SymPy imported, caches warm
+    start = time.perf_counter()
+    result = derive(robot, check=False)
+    middle = time.perf_counter()
+    check_against_pinocchio(result, robot)
+    end = time.perf_counter()
+    lines.append(f"derive arm in process: derivation {middle - start:.2f} s, check against Pinocchio {end - middle:.2f} s")
     return lines
 
 

@@ -27,7 +27,10 @@ def add_derive_parser(sub: argparse._SubParsersAction) -> None:
     add_urdf_options(derive)
     add_base_options(derive)
     derive.add_argument("--gravity", metavar="GX,GY,GZ", help="gravity [m/s^2] in the base frame (default 0)")
-    derive.add_argument("--joint", type=int, metavar="N", help="only joint N's equation (1-based)")
+    derive.add_argument(
+        "--joint", type=int, metavar="N",
+        help="only joint N's equation (1-based; a python or matlab function then returns that torque alone)",
+    )  # fmt: skip
     derive.add_argument("--numbers", action="store_true", help="substitute the URDF's values (faster, shorter)")
     derive.add_argument("--format", choices=["text", "latex", "python", "matlab", "sympy"], help="default text "
                         "(or from --out's suffix: .tex, .py, .m)")  # fmt: skip
