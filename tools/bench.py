@@ -381,7 +381,9 @@ def bench_derive() -> list[str]:
     middle = time.perf_counter()
     check_against_pinocchio(result, robot)
     end = time.perf_counter()
-    lines.append(f"derive arm in process: derivation {middle - start:.2f} s, check against Pinocchio {end - middle:.2f} s")
+    lines.append(
+        f"derive arm in process: derivation {middle - start:.2f} s, check against Pinocchio {end - middle:.2f} s"
+    )
     return lines
 
 
