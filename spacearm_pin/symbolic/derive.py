@@ -28,7 +28,7 @@ import sympy as sp
 from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..model.params import read_urdf_params
 from .kinematics import Chain, MassElement, tree
-from .symbols import ParameterTable, joint_symbols, parameter_table
+from .symbols import joint_symbols, parameter_table
 
 #: Largest number of moving joints ``derive`` accepts (its time grows about 4x per joint:
 #: measured 0.6 s for the arm (3), see :func:`estimated_seconds`).
@@ -262,9 +262,7 @@ def derive(
     if n > MAX_DERIVE_DOF:
         raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
     params = read_urdf_params(robot.path)  # type: ignore[attr-defined]
-    table = parameter_table(params)
-    if numbers:
-        table = _numeric_table(table)
+    table = parameter_table(params)  # symbolic even with numbers: SymPy's Floats multiply slower than symbols
     q, qd, qdd = joint_symbols(n)
     joints, elements = tree(params, order, table)
     chain = Chain(joints, q)
@@ -299,7 +297,7 @@ def derive(
         values=dict(table.values),
     )  # fmt: skip
     if numbers:
-        result = _chopped(result)
+        result = _chopped(result.numeric())
     if check:
         check_against_pinocchio(result, robot)
     return result
@@ -326,17 +324,6 @@ def _velocity_terms(mass: sp.Matrix, q: tuple[sp.Symbol, ...]) -> tuple[dict[tup
                     row[(j, k)] = coefficient
         rows.append(row)
     return tuple(rows)
-
-
-def _numeric_table(table: ParameterTable) -> ParameterTable:
-    subs = {table.symbols[name]: sp.Float(value, 17) for name, value in table.values.items()}
-    return replace(
-        table,
-        mass={k: v.xreplace(subs) for k, v in table.mass.items()},
-        com={k: v.xreplace(subs) for k, v in table.com.items()},
-        inertia={k: v.xreplace(subs) for k, v in table.inertia.items()},
-        translation={k: v.xreplace(subs) for k, v in table.translation.items()},
-    )
 
 
 #: Float coefficients below this fraction of an expression's largest are rounding residue (--numbers).
