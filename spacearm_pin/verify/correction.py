@@ -576,7 +576,8 @@ def _compare(
 
 
 #: Up to this many joints the correct equation is symbolic in the robot's parameters; beyond,
-#: it is derived with the URDF's numbers (a symbolic 6-joint derivation takes minutes).
+#: it is derived with the URDF's numbers (ur5 in symbols also works, 33 s against 10 s under load,
+#: but its ~40 parameters make the recognition slow and its readings many).
 SYMBOLIC_CORRECTION_DOF = 3
 
 
