@@ -138,6 +138,8 @@ _ELSEWHERE = {
     "MotionFileError": "viewer.motion_file",
     "PortError": "viewer.server",
     "PoseRequestError": "viewer.posing",
+    "DeriveLimitError": "symbolic.derive",
+    "DeriveBugError": "symbolic.derive",
 }
 
 
