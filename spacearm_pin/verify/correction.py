@@ -17,29 +17,20 @@ with coefficients in the robot's parameters (:func:`~spacearm_pin.symbolic.deriv
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass, field, replace
-from fractions import Fraction
 from typing import Any
 
 import numpy as np
 import sympy as sp
 
-from ..symbolic.derive import SymbolicDynamics, canonical
+from ..symbolic.derive import SymbolicDynamics
+from .correction_terms import _fit_basis, _least_squares, _rate_degree, state_table
+from .recognise import _match, _rate_part, _reading, _recognise
 
-#: Seeded states of the fit, and their seed.
-FIT_STATES, FIT_SEED = 1500, 1234
 #: A fitted coefficient differs from the correct one beyond this fraction of the joint's largest.
 DIFFERENCE_RTOL = 1e-6
-#: Relative tolerance of recognising a number as a rational times a parameter product.
-RECOGNISE_RTOL = 1e-7
 #: At most this many differing terms are listed per joint (the largest differences).
 MAX_TERMS = 16
-#: Small rationals tried as factors.
-FACTORS = sorted(
-    {Fraction(p, q) for p in range(-4, 5) for q in (1, 2, 3, 4) if p != 0},
-    key=lambda f: (abs(f.numerator) + f.denominator, -f),
-)
 
 
 @dataclass(frozen=True)
@@ -158,191 +149,6 @@ def _signed(coefficient: str, term: str) -> str:
     return f"+ {text}·{term}"
 
 
-def state_table(expr: sp.Expr, dyn: SymbolicDynamics) -> dict[sp.Expr, sp.Expr]:
-    """``expr`` as {state term: coefficient}.
-
-    The state terms are products of rates, accelerations, one sine or cosine and prismatic
-    positions; the coefficients are in parameters and numbers.
-    """
-    state = set(dyn.q) | set(dyn.qd) | set(dyn.qdd)
-    out: dict[sp.Expr, sp.Expr] = {}
-    for term in sp.Add.make_args(canonical(expr)):
-        inside: list[sp.Expr] = []
-        outside: list[sp.Expr] = []
-        for factor in sp.Mul.make_args(term):
-            (inside if factor.free_symbols & state else outside).append(factor)
-        key = sp.Mul(*inside)
-        out[key] = out.get(key, sp.Integer(0)) + sp.Mul(*outside)
-    return {k: sp.expand(v) for k, v in out.items() if sp.expand(v) != 0}
-
-
-def _rate_degree(key: sp.Expr, dyn: SymbolicDynamics) -> tuple[int, int]:
-    poly = sp.Poly(key.as_independent(*dyn.qd, *dyn.qdd)[1], *dyn.qd, *dyn.qdd) if key.has(*dyn.qd, *dyn.qdd) else None
-    if poly is None:
-        return 0, 0
-    degrees = poly.monoms()[0]
-    n = dyn.n
-    return sum(degrees[:n]), sum(degrees[n:])
-
-
-#: Up to this many joints the fit also tries other angles and fourth-order rates (beyond, their
-#: number outgrows any sample: only the correct terms and sine for cosine are fitted).
-WIDE_BASIS_DOF = 3
-
-
-def _slip_terms(correct: dict[sp.Expr, sp.Expr], dyn: SymbolicDynamics, prismatic: set[int]) -> list[sp.Expr]:
-    """State terms of typical slips: sin for cos, other angles, fourth-order rates."""
-    wide = dyn.n <= WIDE_BASIS_DOF
-    angles = [dyn.q[i] for i in range(dyn.n) if i not in prismatic]
-    frequencies = set(angles) | {2 * a for a in angles}
-    frequencies |= {a + b for a, b in itertools.combinations(angles, 2)} | {
-        a - b for a, b in itertools.combinations(angles, 2)
-    }
-    rate_parts = set()
-    out: set[sp.Expr] = set()
-    for key in correct:
-        trig = [f for f in sp.Mul.make_args(key) if isinstance(f, (sp.sin, sp.cos))]
-        rest = key / trig[0] if trig else key
-        rate_parts.add(rest)
-        if trig:
-            swapped = (sp.cos if isinstance(trig[0], sp.sin) else sp.sin)(trig[0].args[0])
-            out.add(sp.expand(rest * swapped))
-        if wide and _rate_degree(key, dyn) == (2, 0):
-            for a, b in itertools.combinations_with_replacement(dyn.qd, 2):
-                out.add(key * a * b)
-    for rest in rate_parts if wide else ():
-        out.add(rest)
-        for f in frequencies:
-            out.add(rest * sp.sin(f))
-            out.add(rest * sp.cos(f))
-    return [k for k in sorted(out, key=sp.default_sort_key) if k not in correct]
-
-
-#: Factors tried first against the correct coefficient (the usual slips: a sign, a doubled or halved term).
-COMMON_FACTORS = (Fraction(-1), Fraction(2), Fraction(1, 2), Fraction(-2), Fraction(-1, 2))
-
-
-def _match(value: float, target: float) -> bool:
-    return abs(value - target) <= RECOGNISE_RTOL * max(abs(value), abs(target))
-
-
-def _recognise(
-    value: float, key: sp.Expr, correct: dict[sp.Expr, sp.Expr], dyn: SymbolicDynamics
-) -> tuple[sp.Expr | None, str | None]:
-    """``value`` (the model's coefficient of ``key``) as (expression, factor vs correct), or (None, None).
-
-    Tried in this order (the robot's parameters may coincide, e.g. the arm's m2 = m3 and l2 = 2 l2c:
-    the first reading found is given): a common factor times the correct coefficient; the
-    correct coefficient with one l_i and l_ic exchanged; a small rational times a parameter
-    monomial of the correct coefficient of the same term, then of the terms with the same rates,
-    then of the joint's equation, then any product of up to three parameters; last, any small
-    rational factor of the correct coefficient.
-    """
-    subs = {dyn.symbols[n]: v for n, v in dyn.values.items() if n in dyn.symbols}
-    c = correct.get(key, sp.Integer(0))
-    c_value = float(c.xreplace(subs)) if c != 0 else 0.0
-    if c_value != 0.0:
-        for f in COMMON_FACTORS:
-            if _match(value, float(f) * c_value):
-                return sp.Rational(f.numerator, f.denominator) * c, str(f)
-        for a, b in _length_swaps(dyn):
-            for old, new in ((a, b), (b, a)):
-                swapped = c.xreplace({old: new})
-                if swapped != c and _match(float(swapped.xreplace(subs)), value):
-                    return swapped, None
-    factors = np.array([float(f) for f in FACTORS])
-    for group in _product_groups(key, correct, dyn):
-        if not group:
-            continue
-        values = np.array([v for _, v in group])
-        targets = factors[:, None] * values[None, :]  # (factor, product), factors in order of preference
-        hits = np.abs(value - targets) <= RECOGNISE_RTOL * np.maximum(abs(value), np.abs(targets))
-        if hits.any():
-            f_index, p_index = np.unravel_index(int(np.argmax(hits.ravel())), hits.shape)
-            f = FACTORS[int(f_index)]
-            return sp.Rational(f.numerator, f.denominator) * group[int(p_index)][0], None
-    if c_value != 0.0:
-        for f in FACTORS:
-            if _match(value, float(f) * c_value):
-                return sp.Rational(f.numerator, f.denominator) * c, str(f)
-    return None, None
-
-
-def _reading(model_value: float, c: sp.Expr, dyn: SymbolicDynamics) -> str:
-    """The model's coefficient as the correct one with one parameter for another, in words, or ''."""
-    subs = {dyn.symbols[n]: v for n, v in dyn.values.items() if n in dyn.symbols}
-    if c == 0 or not subs:
-        return ""
-    for a, b in _length_swaps(dyn):
-        for old, new in ((b, a), (a, b)):
-            swapped = c.xreplace({old: new})
-            if swapped != c and _match(float(swapped.xreplace(subs)), model_value):
-                return f"{new} for {old}"
-    difference = model_value - float(c.xreplace(subs))
-    present = sorted(c.free_symbols, key=lambda x: x.name)
-    for old in present:  # a parameter of the same kind first: an inertia for an inertia, a length for a length
-        for new in sorted(dyn.symbols.values(), key=lambda x: x.name[0] != old.name[0]):
-            if new != old and _match(float((new - old).xreplace(subs)), difference):
-                return f"{new} for {old}"
-    return ""
-
-
-def _length_swaps(dyn: SymbolicDynamics) -> list[tuple[sp.Symbol, sp.Symbol]]:
-    out = []
-    for name, symbol in dyn.symbols.items():
-        if name.endswith("c") and name[:-1] in dyn.symbols:
-            out.append((dyn.symbols[name[:-1]], symbol))
-    return out
-
-
-def _rate_part(key: sp.Expr) -> sp.Expr:
-    return sp.Mul(*[f for f in sp.Mul.make_args(key) if not isinstance(f, (sp.sin, sp.cos))])
-
-
-_PRODUCTS: dict[tuple[tuple[str, float], ...], list[tuple[sp.Expr, float]]] = {}
-
-
-def _all_products(dyn: SymbolicDynamics) -> list[tuple[sp.Expr, float]]:
-    """Every product of one to three parameters with its value (built once per parameter set)."""
-    key = tuple((n, v) for n, v in dyn.values.items() if n in dyn.symbols)
-    if key not in _PRODUCTS:
-        items = [(dyn.symbols[n], v) for n, v in key]
-        out = []
-        for degree in (1, 2, 3):
-            for combo in itertools.combinations_with_replacement(items, degree):
-                out.append((sp.Mul(*[c[0] for c in combo]), float(np.prod([c[1] for c in combo]))))
-        _PRODUCTS.clear()
-        _PRODUCTS[key] = out
-    return _PRODUCTS[key]
-
-
-def _product_groups(
-    key: sp.Expr, correct: dict[sp.Expr, sp.Expr], dyn: SymbolicDynamics
-) -> list[list[tuple[sp.Expr, float]]]:
-    """Parameter monomials in order of preference (see :func:`_recognise`), with their values."""
-    subs = {dyn.symbols[n]: v for n, v in dyn.values.items() if n in dyn.symbols}
-    seen: set[sp.Expr] = set()
-
-    def group(coefficients: list[sp.Expr]) -> list[tuple[sp.Expr, float]]:
-        out = []
-        for coefficient in coefficients:
-            for term in sp.Add.make_args(coefficient):
-                monomial = term.as_coeff_Mul()[1]
-                if monomial != 1 and monomial not in seen:
-                    seen.add(monomial)
-                    out.append((monomial, float(monomial.xreplace(subs))))
-        return out
-
-    rate = _rate_part(key)
-    groups = [
-        group([correct[key]] if key in correct else []),
-        group([c for k, c in correct.items() if _rate_part(k) == rate]),
-        group(list(correct.values())),
-    ]
-    groups.append([(m, v) for m, v in _all_products(dyn) if m not in seen])
-    return [[(m, v) for m, v in g if v != 0.0] for g in groups]
-
-
 def _pair_trig_swaps(terms: list[TermCorrection], keyed: dict[int, sp.Expr]) -> list[TermCorrection]:
     """A missing ``c cos(f)`` term and an extra ``c sin(f)`` one with the same rates become one slip."""
     out = list(terms)
@@ -390,62 +196,6 @@ def _latex(expr: sp.Expr, dyn: SymbolicDynamics) -> str:
     from ..symbolic.codegen import _latex_names
 
     return sp.latex(expr, symbol_names=_latex_names(dyn))
-
-
-def _evaluate_terms(
-    keys: list[sp.Expr], dyn: SymbolicDynamics, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
-) -> np.ndarray:
-    function = sp.lambdify([*dyn.q, *dyn.qd, *dyn.qdd], keys, modules="numpy", cse=True)
-    values = function(*q.T, *qd.T, *qdd.T)
-    return np.stack([np.broadcast_to(np.asarray(v, dtype=float), (q.shape[0],)) for v in values], axis=1)
-
-
-def _states(
-    dyn: SymbolicDynamics, lower: np.ndarray, upper: np.ndarray, count: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(FIT_SEED)
-    q = rng.uniform(lower, upper, size=(count, dyn.n))
-    qd = rng.uniform(-1.0, 1.0, size=(count, dyn.n))
-    qdd = rng.uniform(-1.0, 1.0, size=(count, dyn.n))
-    return q, qd, qdd
-
-
-#: The fit's basis (state terms, states, their values) of the last few (equation, joint, ranges).
-_BASES: dict[tuple[int, int, bytes, bytes, tuple[int, ...]], tuple[Any, ...]] = {}
-_BASES_KEPT = 8
-
-
-def _fit_basis(
-    dyn: SymbolicDynamics, i: int, correct: dict[sp.Expr, sp.Expr], lo: np.ndarray, hi: np.ndarray, prismatic: set[int]
-) -> tuple[list[sp.Expr], tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
-    key = (id(dyn), i, lo.tobytes(), hi.tobytes(), tuple(sorted(prismatic)))
-    if key not in _BASES:
-        keys = list(correct) + _slip_terms(correct, dyn, prismatic)
-        states = _states(dyn, lo, hi, max(FIT_STATES, 2 * len(keys)))
-        if len(_BASES) >= _BASES_KEPT:
-            _BASES.pop(next(iter(_BASES)))
-        _BASES[key] = (dyn, keys, states, _evaluate_terms(keys, dyn, *states))  # dyn kept: its id stays unique
-    _, keys, states, values = _BASES[key]
-    return keys, states, values
-
-
-def _least_squares(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Min |a x - b| by the normal equations, columns scaled to unit norm.
-
-    The state terms are sines and cosines times rate monomials of order one on the fit's states,
-    well conditioned; an SVD when they are singular (a slip term equal to another on these states).
-    """
-    norms = np.linalg.norm(a, axis=0)
-    norms[norms == 0.0] = 1.0
-    scaled = a / norms
-    gram = scaled.T @ scaled
-    try:
-        x = np.linalg.solve(gram, scaled.T @ b)
-        if np.linalg.cond(gram) > 1e10:
-            raise np.linalg.LinAlgError("ill-conditioned")
-    except np.linalg.LinAlgError:
-        x = np.linalg.lstsq(scaled, b, rcond=None)[0]
-    return x / norms
 
 
 def corrections(
