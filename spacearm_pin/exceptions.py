@@ -146,6 +146,8 @@ _ELSEWHERE = {
     "LatexModelError": "verify.latex_text",
     "OctaveModelError": "verify.octave_model",
     "SymbolicModelError": "verify.sympy_model",
+    "DeriveLimitError": "symbolic.derive",
+    "DeriveBugError": "symbolic.derive",
 }
 
 

@@ -412,12 +412,39 @@ def bench_sweep_scaling(samples: int = 200) -> list[str]:
     ]
 
 
+#: Targets [s] of ``spacearm derive`` (whole process): the arm symbolic, ur5 with --numbers.
+DERIVE_TARGETS = {"arm": 5.0, "ur5 --numbers": 60.0}
+
+
+def bench_derive() -> list[str]:
+    """Whole-process ``spacearm derive`` (derivation, check against Pinocchio, output) against its targets."""
+    runs = {"arm": ["derive"], "ur5 --numbers": ["derive", "--robot", "ur5", "--numbers"]}
+    lines = []
+    for label, argv in runs.items():
+        seconds = process_seconds(argv)
+        lines.append(f"derive {label}: {seconds:.1f} s whole process (target <= {DERIVE_TARGETS[label]:g} s)")
+    from spacearm_pin.model.robot import load_robot
+    from spacearm_pin.symbolic.derive import check_against_pinocchio, derive
+
+    robot = load_robot(with_visuals=False)
+    derive(robot, check=False)  # yourdfpy and SymPy imported, caches warm
+    start = time.perf_counter()
+    result = derive(robot, check=False)
+    middle = time.perf_counter()
+    check_against_pinocchio(result, robot)
+    end = time.perf_counter()
+    lines.append(
+        f"derive arm in process: derivation {middle - start:.2f} s, check against Pinocchio {end - middle:.2f} s"
+    )
+    return lines
+
+
 def main() -> None:
     """Run the benchmarks asked for and print one line per figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=300_000)
     parser.add_argument("--repeat", type=int, default=3)
-    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "sweep", "sweep-scaling"]
+    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "derive", "sweep", "sweep-scaling"]
     parser.add_argument("--only", nargs="*", choices=names, help="benchmarks to run (sweep only when named)")
     parser.add_argument("--sweep-samples", type=int, default=200, help="random states per robot of the sweep")
     parser.add_argument("--scaling-samples", type=int, default=200, help="samples of --only sweep-scaling")
@@ -435,6 +462,8 @@ def main() -> None:
         lines += bench_simulate(args.repeat)
     if "floating" in only:
         lines += bench_floating(args.repeat)
+    if "derive" in only:
+        lines += bench_derive()
     if "sweep" in only:
         lines += bench_sweep(args.sweep_samples)
     if "sweep-scaling" in only:
