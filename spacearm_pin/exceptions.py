@@ -101,6 +101,20 @@ class RobotNotFoundError(SpacearmError):
         )
 
 
+class CollisionPairsError(SpacearmError):
+    """A collision-pairs file (SRDF ``<disable_collisions>``/``<enable_collisions>``) cannot be used.
+
+    Attributes:
+        path: the file.
+        reason: what is wrong with it (unreadable, malformed XML, an unknown link), in words.
+    """
+
+    def __init__(self, path: str, reason: str):
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"collision pairs {self.path}: {reason}")
+
+
 class InertiaWarning(UserWarning):
     """A link's inertial parameters cannot belong to a rigid body.
 

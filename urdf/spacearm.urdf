@@ -26,6 +26,15 @@
     joint turning alone turns the tip frame at its own rate, so no joint may exceed it.
     (The tip linear speed limit, 0.3 m/s, depends on the pose and is checked by the planners.)
   * Gravity: the paper is in micro-gravity; the loader gives zero gravity unless asked.
+  * Mounting (an assumption: the paper gives none): joint 1 sits on a pedestal 0.5 m high
+    (radius 0.12 m) at the centre of the satellite's top face, so the top face is 0.5 m below
+    base_link's origin. Without it link 2 would lie on the top face at the zero pose and enter
+    the satellite as soon as theta2 < 0. With it the arm is free over its whole range of theta1
+    and theta3 at the others' zero pose, and theta2 may go down to about -31 deg (spacearm info).
+    The kinematics are the paper's (joint origins, axes, lengths unchanged).
+  * Collision geometry (<collision>, for Pinocchio's GeometryModel with coal): the satellite box
+    and the pedestal, each link as its visual cylinder (the joint housings are left out), the
+    tool as its visual sphere.
 -->
 <robot name="spacearm">
   <material name="satellite_gold"><color rgba="0.85 0.68 0.25 1.0"/></material>
@@ -43,23 +52,34 @@
          Mass 2500 kg: ETS-VII's chaser satellite (NASDA, 1997; 2,540 kg with its 2 m arm), rounded:
          the free-floating space-robot experiment of the paper's literature (Yoshida; Nenchev and
          Umetani), whose arm is about a tenth of the satellite's mass, as the paper's 237.5 kg arm is.
-         Shape: a uniform cube 2 m on a side; joint 1 sits at the centre of its top face, so the
-         CoM is 1 m below base_link's origin, and the principal moments are m a^2 / 6 = 1666.667 kg m^2. -->
+         Shape: a cube 2 m on a side whose CoM is 1 m below base_link's origin (joint 1) and whose
+         principal moments are those of a uniform cube, m a^2 / 6 = 1666.667 kg m^2. The box itself
+         hangs 0.5 m lower, below the pedestal (see Mounting above): the satellite's mass is taken
+         as not uniform, its CoM 0.5 m above the box's centre, toward the arm (an assumption that
+         keeps the satellite's dynamics as they were before the pedestal). -->
     <inertial>
       <origin xyz="0 0 -1.0" rpy="0 0 0"/>
       <mass value="2500"/>
       <inertia ixx="1666.6666666666667" ixy="0" ixz="0" iyy="1666.6666666666667" iyz="0" izz="1666.6666666666667"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -1.0" rpy="0 0 0"/>
+      <origin xyz="0 0 -1.5" rpy="0 0 0"/>
       <geometry><box size="2.0 2.0 2.0"/></geometry>
       <material name="satellite_gold"/>
     </visual>
     <visual>
-      <origin xyz="0 0 -0.025" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.12" length="0.05"/></geometry>
+      <origin xyz="0 0 -0.25" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.12" length="0.5"/></geometry>
       <material name="joint_grey"/>
     </visual>
+    <collision name="satellite_box">
+      <origin xyz="0 0 -1.5" rpy="0 0 0"/>
+      <geometry><box size="2.0 2.0 2.0"/></geometry>
+    </collision>
+    <collision name="pedestal">
+      <origin xyz="0 0 -0.25" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.12" length="0.5"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint1" type="revolute">
@@ -81,6 +101,10 @@
       <geometry><cylinder radius="0.07" length="0.30"/></geometry>
       <material name="link1_blue"/>
     </visual>
+    <collision name="link1">
+      <origin xyz="0.15 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.07" length="0.30"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0.0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.10" length="0.12"/></geometry>
@@ -107,6 +131,10 @@
       <geometry><cylinder radius="0.06" length="1.35"/></geometry>
       <material name="link2_orange"/>
     </visual>
+    <collision name="link2">
+      <origin xyz="0.675 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.06" length="1.35"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
       <geometry><cylinder radius="0.09" length="0.16"/></geometry>
@@ -133,6 +161,10 @@
       <geometry><cylinder radius="0.05" length="1.35"/></geometry>
       <material name="link3_green"/>
     </visual>
+    <collision name="link3">
+      <origin xyz="0.675 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.05" length="1.35"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
       <geometry><cylinder radius="0.08" length="0.14"/></geometry>
@@ -152,5 +184,9 @@
       <geometry><sphere radius="0.07"/></geometry>
       <material name="tool_red"/>
     </visual>
+    <collision name="tool">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.07"/></geometry>
+    </collision>
   </link>
 </robot>
