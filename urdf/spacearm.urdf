@@ -30,7 +30,7 @@
     (radius 0.12 m) at the centre of the satellite's top face, so the top face is 0.5 m below
     base_link's origin. Without it link 2 would lie on the top face at the zero pose and enter
     the satellite as soon as theta2 < 0. With it the arm is free over its whole range of theta1
-    and theta3 at the others' zero pose, and theta2 may go down to about -31 deg (spacearm info).
+    and theta3 at the others' zero pose, and theta2 may go down to -31.5 deg (spacearm info).
     The kinematics are the paper's (joint origins, axes, lengths unchanged).
   * Collision geometry (<collision>, for Pinocchio's GeometryModel with coal): the satellite box
     and the pedestal, each link as its visual cylinder (the joint housings are left out), the

@@ -27,6 +27,7 @@ from .common import (
     positive_float,
     positive_int,
 )
+from .contacts import add_contact_options
 from .motion import cmd_plan, cmd_simulate, cmd_torques
 from .reproduce import cmd_reproduce
 from .verify import cmd_info, cmd_verify
@@ -127,6 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", metavar="sim.csv", help="write t,q1..,dq1..,tau1..,kinetic,work")
     sim.add_argument("--plot", metavar="sim.png", help="plot angles and velocities")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
+    add_contact_options(sim)
+    sim.add_argument("--strict", action="store_true", help="exit 1 when the motion touches (default: report only)")
     sim.set_defaults(func=cmd_simulate)
 
     plan = sub.add_parser("plan", help="Cartesian point-to-point planners of the paper (sec. 3)")
@@ -145,6 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
         "geometry: no arm of table 1 reaches them)",
     )  # fmt: skip
     plan.add_argument("--json", action="store_true", help="print one JSON object")
+    add_contact_options(plan)
+    plan.add_argument("--strict", action="store_true", help="exit 1 when the motion touches (default: report only)")
     plan.set_defaults(func=cmd_plan)
 
     torques = sub.add_parser(
@@ -189,6 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     torques.add_argument(
         "--strict", action="store_true", help="exit 1 when a limit is exceeded (default: report only, exit 0)"
     )
+    add_contact_options(torques)
     torques.set_defaults(func=cmd_torques)
 
     view = sub.add_parser(
@@ -208,6 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--port", type=int, help="web port (default: the first free one from 7000)")
     view.add_argument("--for", dest="for_seconds", type=positive_float, help="serve this many seconds, then stop")
     view.add_argument("--html", metavar="OUT.html", help="write a self-contained page that plays offline, and exit")
+    add_contact_options(view)
     view.set_defaults(func=cmd_view)
 
     rep = sub.add_parser("reproduce", help="reproduce the paper end to end, with a verdict per claim")

@@ -45,7 +45,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             )
     floating = floating_robot(args)
     if floating is not None:
-        return _simulate_floating(args, floating, torque, q0, v0)
+        return _simulate_floating(args, floating, torque, q0, v0, fixed=robot)
     hand = None
     if args.model != "aba":
         if gravity_option(args) is not None and any(gravity_option(args) or ()):
@@ -81,12 +81,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                 limits={"lower": lower, "upper": upper, "velocity": urdf_limit(robot.model.velocityLimit),
                         "effort": urdf_limit(robot.model.effortLimit)},
             )  # fmt: skip
-    summary = result.summary(torque)
-    print(json.dumps(summary, indent=2) if args.json else format_simulation(summary))
-    return 0
+    from .contacts import contact_lines, contact_summary, contact_sweep, touched
+
+    sweep = contact_sweep(args, robot)
+    if sweep is not None:
+        sweep.feed(result.t, result.q)
+    summary = {**result.summary(torque), **contact_summary(sweep)}
+    print(json.dumps(summary, indent=2) if args.json else format_simulation(summary) + "\n" + contact_lines(
+        summary, args.strict))
+    return 1 if args.strict and touched(summary) else 0
 
 
-def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0) -> int:
+def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0, fixed=None) -> int:
     """``simulate --base floating``: ABA with the free-flyer; the base's pose and twist in the table."""
     from ..finite import check_finite, quiet_floating_point
     from ..motion.floating_motion import BASE_COLUMNS, simulate_floating
@@ -118,6 +124,12 @@ def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0) -> int:
         "torque_Nm": torque.tolist(), "rows": len(motion.t), "t_end_s": float(motion.t[-1]),
         "q_final_rad": motion.q[-1].tolist(), "satellite": robot.satellite.to_dict(), **motion.summary(),
     }  # fmt: skip
+    from .contacts import contact_lines, contact_summary, contact_sweep, touched
+
+    sweep = contact_sweep(args, fixed if fixed is not None else motion_robot(args))
+    if sweep is not None:
+        sweep.feed(motion.t, motion.q)
+    summary.update(contact_summary(sweep))
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -130,7 +142,8 @@ def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0) -> int:
             f"momentum drift {summary['momentum_drift_relative']:.3g} (relative), centre of mass drift "
             f"{summary['com_drift_m']:.3g} m" + "".join(f"\n{line}" for line in format_events(summary["events"]))
         )
-    return 0
+        print(contact_lines(summary, args.strict))
+    return 1 if args.strict and touched(summary) else 0
 
 
 def _check_plan_options(args: argparse.Namespace) -> None:
@@ -210,11 +223,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
             {"points": plan.points, "final error": plan.final_error, "times": [] if plan.times is None else plan.times},
             "the plan overflows (expected start, goal and speed in metres and metres per second)",
         )
+    contacts: dict[str, Any] = {}
     if args.geometry_only:
         reach: dict[str, Any] = {}
     else:  # the start, every point of the plan in order (each IK seeded with the previous), the goal
         targets = {"--start": start, **{f"point P{i}": p for i, p in enumerate(plan.points, start=1)}, "--goal": goal}
         reach = _check_reachable(args, targets)
+        from .plan_contacts import plan_contacts
+
+        contacts = plan_contacts(args, reach, plan)
         reach = {key: value for key, value in reach.items() if not key.startswith("q_point")}
     data = {
         "method": plan.method,
@@ -224,6 +241,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         "final_error": plan.final_error,
         "points": plan.points.tolist(),
         **reach,
+        **contacts,
     }
     if plan.times is not None:
         data["times_s"] = plan.times.tolist()
@@ -238,7 +256,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(f"{plan.method}: {plan.count} interpolation points, final error {plan.final_error:.6g} m ({where})")
         for i, p in enumerate(plan.points, start=1):
             print(f"  P{i}: ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g})")
-    return 0
+        if contacts:
+            from .contacts import contact_lines
+
+            print(contact_lines(contacts, args.strict))
+    from .contacts import touched
+
+    return 1 if args.strict and touched(contacts) else 0
 
 
 #: Rows kept for ``--plot`` (a longer profile is plotted through every k-th row).
@@ -267,6 +291,9 @@ def cmd_torques(args: argparse.Namespace) -> int:
     from ..model.limits import TIP_SPEED_LIMIT
 
     speed = TIP_SPEED_LIMIT if args.speed is None else args.speed
+    from .contacts import contact_lines, contact_summary, contact_sweep, touched
+
+    sweep = contact_sweep(args, robot)
     floating = floating_robot(args)
     if args.payload:
         model = add_payload(robot.model, args.frame, args.payload)  # refuses a frame fixed to the base
@@ -288,9 +315,13 @@ def cmd_torques(args: argparse.Namespace) -> int:
         kept: list = []
         stride = max(1, -(-len(plan.t) // MAX_PLOT_ROWS))
 
+        q_columns = [plan.columns.index(f"q{k + 1}") for k in range(robot.model.nv)]
+
         def blocks():
             offset = 0
             for block in plan.blocks():
+                if sweep is not None:
+                    sweep.feed(block[:, 0], block[:, q_columns])
                 if args.plot:
                     kept.append(block[(-offset) % stride :: stride])
                 offset += len(block)
@@ -330,9 +361,11 @@ def cmd_torques(args: argparse.Namespace) -> int:
         "payload_kg": float(args.payload or 0.0),
         **plan.tracker.summary(),
         **plan.floating_summary(),
+        **contact_summary(sweep),
     }
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
+        print(contact_lines(summary, args.strict))
         print(format_summary(summary, strict=args.strict))
-    return 1 if args.strict and not summary["within_all_limits"] else 0
+    return 1 if args.strict and (not summary["within_all_limits"] or touched(summary)) else 0

@@ -20,10 +20,12 @@ def cmd_info(args: argparse.Namespace) -> int:
     """``spacearm info``: joints, links, totals, inertia warnings, parser cross-check (exit 1 if it fails)."""
     from ..finite import quiet_floating_point
     from ..model.info import format_info, robot_info
+    from .contacts import format_info_collision, info_collision
 
     with quiet_floating_point():
         info = robot_info(resolve_urdf(args))
-    print(json.dumps(info, indent=2) if args.json else format_info(info))
+        info.update(info_collision(resolve_urdf(args)))
+    print(json.dumps(info, indent=2) if args.json else format_info(info) + "\n" + format_info_collision(info))
     return 0 if info["parsers_agree"] else 1
 
 
