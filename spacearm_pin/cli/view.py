@@ -44,6 +44,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     motion = mark_motion(
         motion, robot, waypoints=args.waypoints, plan=args.plan, frame=args.frame, robot_name=robot_label(args)
     )
+    motion = _with_contact(args, robot, motion)
     floating = floating_robot(args, with_visuals=True)
     if floating is not None and motion.base_pose is None:
         raise UsageError(
@@ -92,3 +93,19 @@ def cmd_view(args: argparse.Namespace) -> int:
         server.stop()
     print("stopped", file=sys.stderr)
     return 0
+
+
+def _with_contact(args: argparse.Namespace, robot, motion):
+    """The motion with its first contact (the scene colours the two bodies from then on), said on stderr."""
+    from dataclasses import replace
+
+    from .contacts import contact_lines, contact_summary, contact_sweep
+
+    sweep = contact_sweep(args, robot)
+    if sweep is None:
+        return motion
+    sweep.feed(motion.t, motion.q)
+    summary = contact_summary(sweep)
+    print(contact_lines(summary, strict=False).split(" (add --strict")[0], file=sys.stderr)
+    first = sweep.report().first
+    return motion if first is None else replace(motion, contact=first.to_dict())

@@ -175,7 +175,7 @@ def _dynamics_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]
     return out
 
 
-def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
+def _sim_claims(claims: list[Claim], robot, folder: Path, kept: dict | None = None) -> dict[str, Any]:
     from ..plots import plot_joint_motion
     from .figures import plot_paper_vs_aba, plot_spin
 
@@ -286,6 +286,8 @@ def _sim_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]:
             figures=[PAPER_SIM_FIGURE], numbers=differences,
         )
     )  # fmt: skip
+    if kept is not None:  # the runs' motions, for the contact check
+        kept.update({series[key]["title"]: (series[key]["t"], series[key]["q"]) for key in series})
     return runs
 
 
@@ -520,10 +522,15 @@ def run_claims(work: Path, robot, claims: list[Claim], motions: list[dict[str, A
     Returns:
         The results, JSON-ready, by part.
     """
-    return {
+    from .contacts import contact_claim
+
+    sim_motions: dict = {}
+    results = {
         "dynamics": _dynamics_claims(claims, robot, work),
-        "simulations": _sim_claims(claims, robot, work),
+        "simulations": _sim_claims(claims, robot, work, sim_motions),
         "inverse_problem": _inverse_claim(claims, robot, work, motions),
         "planners": _planner_claims(claims, robot, work, motions),
         "fixed_base": _fixed_base_claim(claims, robot, work, motions),
     }
+    results["contacts"] = contact_claim(claims, robot, motions, sim_motions)
+    return results

@@ -75,6 +75,8 @@ class Motion:
             empty for a motion without them.
         waypoint_times: times [s] of the waypoints, shape (K,), to mark on the plots; ``None``
             when unknown.
+        contact: the motion's first contact (:meth:`~spacearm_pin.motion.contacts.Contact.to_dict`),
+            shown from its time on, or ``None``.
     """
 
     t: np.ndarray
@@ -85,6 +87,7 @@ class Motion:
     base_pose: np.ndarray | None = None
     columns: dict[str, np.ndarray] = field(default_factory=dict)
     waypoint_times: np.ndarray | None = None
+    contact: dict | None = None
 
     def base_at(self, time: float | np.ndarray) -> np.ndarray:
         """Base pose (7,) or (F, 7) at a time [s] or times (F,): positions interpolated, quaternions normalised."""

@@ -281,7 +281,12 @@ def build_scene(
 
     moving = floating is not None and motion.base_pose is not None
     shown = floating if moving else robot
-    viz = MeshcatVisualizer(shown.model, pin.GeometryModel(), shown.visual_model)  # visuals only
+    from .contact_marks import contact_overlay, contact_time, show_contact
+
+    t_contact = contact_time(motion)
+    links = [] if motion.contact is None else motion.contact["links"]
+    overlay = contact_overlay(shown.model, shown.visual_model, links)  # empty without a contact
+    viz = MeshcatVisualizer(shown.model, overlay, shown.visual_model)  # visuals, and the contact's red copies
     if moving:
         frame_id = floating.frame_id(frame)
     else:
@@ -306,7 +311,8 @@ def build_scene(
 
     with contextlib.redirect_stdout(io.StringIO()):
         viz.initViewer(viewer=vis)
-        viz.loadViewerModel(rootNodeName="spacearm")
+        viz.loadViewerModel(rootNodeName="spacearm", collision_color=[0.9, 0.05, 0.05, 1.0])
+        viz.display_collisions = t_contact is not None  # placed with the robot, shown only from the contact on
     vis["motion/tool_path"].set_object(
         g.Line(g.PointsGeometry(path.T.astype(np.float32)), g.LineBasicMaterial(color=PATH_COLOR, linewidth=3))
     )
@@ -328,13 +334,19 @@ def build_scene(
     _draw_axes(vis[TOOL_AXES_PATH], TOOL_AXES_SHARE * float(np.linalg.norm(offset)))
     if pose_time is not None:
         display(vis, configurations(pose_time)[0])
+        if t_contact is not None:
+            show_contact(vis, pose_time >= t_contact)
         return vis
     display(vis, configurations(motion.t[0])[0])
+    if t_contact is not None:
+        show_contact(vis, motion.t[0] >= t_contact)
     anim = meshcat.animation.Animation(default_framerate=ANIMATION_FPS)
     times, _ = motion.frame_times()
     for index, q in enumerate(configurations(times)):
         with anim.at_frame(vis, index) as frame_vis:
             display(frame_vis, q)
+            if t_contact is not None:
+                show_contact(frame_vis, times[index] >= t_contact)
     vis.set_animation(anim, play=True, repetitions=1)
     return vis
 
@@ -375,6 +387,9 @@ def page_data(robot: Robot, motion: Motion | None, pose_time: float | None = Non
         return {"curves": None, "axes_path": None, "axes_visible": False}
     curves = motion_curves(motion, robot)
     curves["time"]["pose"] = pose_time
+    if motion.contact:  # the page marks the first contact's time on every plot
+        a, b = motion.contact["links"]
+        curves["contact"] = {"t": float(motion.contact["t_s"]), "label": f"contact {a} - {b}"}
     return {
         "curves": curves,
         "axes_path": ["meshcat", *TOOL_AXES_PATH.split("/")],

@@ -67,6 +67,7 @@
       if (spec.limits.length) legend.appendChild(document.createTextNode(" - - limits"));
       if (C.marks.length) legend.appendChild(document.createTextNode(" \u00b7\u00b7 waypoints"));
     }
+    if (C.contact) legend.appendChild(document.createTextNode(` | red: ${C.contact.label}`));
     box.append(title, canvas, legend);
     if (spec.note) {
       const note = document.createElement("div");
@@ -122,6 +123,10 @@
     g.save(); g.beginPath(); g.rect(x0, y0, x1 - x0, y1 - y0); g.clip();
     g.strokeStyle = "#888"; g.setLineDash([2, 3]);
     for (const m of C.marks) { g.beginPath(); g.moveTo(X(m), y0); g.lineTo(X(m), y1); g.stroke(); }
+    if (C.contact) {  // the first contact: a red dash-dot line from its time on
+      g.save(); g.strokeStyle = "#d00"; g.lineWidth = 2; g.setLineDash([8, 3, 2, 3]);
+      g.beginPath(); g.moveTo(X(C.contact.t), y0); g.lineTo(X(C.contact.t), y1); g.stroke(); g.restore();
+    }
     g.setLineDash([6, 4]); g.lineWidth = 1.2;
     for (const l of spec.limits) {  // a limit several joints share is drawn grey, not in the last one's colour
       const shared = spec.limits.some((o) => o.series !== l.series && Math.abs(o.value - l.value) <= 1e-9 * (1 + Math.abs(l.value)));
