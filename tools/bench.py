@@ -360,12 +360,40 @@ def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:
     ]
 
 
+def bench_contacts(repeat: int) -> list[str]:
+    """The contact sweep: the arm over a 60 s motion at 1 kHz, and one evaluation of the Panda's pairs."""
+    from spacearm_pin.model.collision import load_collision_model
+    from spacearm_pin.motion.contacts import check_motion
+
+    arm = load_robot(with_visuals=False)
+    collision = load_collision_model(arm.path, arm.model)
+    t = np.linspace(0.0, 60.0, 60_001)
+    q = np.stack([0.5 * np.sin(t / 5), 0.3 + 0.4 * np.sin(t / 7), -0.5 * np.sin(t / 3)], axis=1)
+    counts: list[int] = []
+
+    def timed(fn) -> float:
+        start = time.perf_counter()
+        fn()
+        return time.perf_counter() - start
+
+    sweep = best(lambda: timed(lambda: counts.append(check_motion(collision, t, q).evaluations)), repeat)
+    panda = load_robot(find_robot_urdf("panda"), with_visuals=False)
+    hulls = load_collision_model(panda.path, panda.model)
+    zero = np.zeros(panda.model.nv)
+    one = best(lambda: timed(lambda: hulls.distances(zero)), repeat)
+    return [
+        f"contacts: arm, 60 001 rows (60 s at 1 kHz, no contact): {sweep * 1e3:.3g} ms, {counts[-1]} distance "
+        "evaluations",
+        f"contacts: panda, one evaluation of its {hulls.pair_count} pairs (meshes as convex hulls): {one * 1e3:.3g} ms",
+    ]
+
+
 def main() -> None:
     """Run the benchmarks asked for and print one line per figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=300_000)
     parser.add_argument("--repeat", type=int, default=3)
-    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "sweep"]
+    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "contacts", "sweep"]
     parser.add_argument("--only", nargs="*", choices=names, help="benchmarks to run (sweep only when named)")
     parser.add_argument("--sweep-samples", type=int, default=200, help="random states per robot of the sweep")
     args = parser.parse_args()
@@ -382,6 +410,8 @@ def main() -> None:
         lines += bench_simulate(args.repeat)
     if "floating" in only:
         lines += bench_floating(args.repeat)
+    if "contacts" in only:
+        lines += bench_contacts(args.repeat)
     if "sweep" in only:
         lines += bench_sweep(args.sweep_samples)
     print("\n".join(lines))
