@@ -82,8 +82,8 @@ def info_collision(urdf) -> dict[str, Any]:
     from ..motion.contacts_ranges import collision_free_ranges
     from ..motion.frame_kinematics import angle_limits
 
-    robot = load_robot(urdf, with_visuals=False)
     try:
+        robot = load_robot(urdf, with_visuals=False)
         check_one_dof_joints(robot.model)
         model = load_collision_model(robot.path, robot.model)
     except SpacearmError as exc:
