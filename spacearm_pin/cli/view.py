@@ -44,7 +44,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     motion = mark_motion(
         motion, robot, waypoints=args.waypoints, plan=args.plan, frame=args.frame, robot_name=robot_label(args)
     )
-    motion = _with_contact(args, robot, motion)
+    motion, contact_line = _with_contact(args, robot, motion)
     floating = floating_robot(args, with_visuals=True)
     if floating is not None and motion.base_pose is None:
         raise UsageError(
@@ -64,6 +64,8 @@ def cmd_view(args: argparse.Namespace) -> int:
 
         write_text_atomic(args.html, static_html(robot, motion, frame=args.frame, floating=floating))
         print(f"wrote {args.html}")
+        if contact_line:
+            print(contact_line, file=sys.stderr)
         return 0
     from ..viewer.page import live_page
     from ..viewer.posing import Poser
@@ -79,6 +81,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     try:
         vis = build_scene(server.zmq_url, robot, motion, frame=args.frame, floating=floating)
         print(server.web_url, flush=True)
+        if contact_line:
+            print(contact_line, file=sys.stderr)
         print("serving on 127.0.0.1 only; Ctrl-C to stop", file=sys.stderr, flush=True)
         end = time.monotonic() + args.for_seconds if args.for_seconds else None
         try:
@@ -96,16 +100,20 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def _with_contact(args: argparse.Namespace, robot, motion):
-    """The motion with its first contact (the scene colours the two bodies from then on), said on stderr."""
+    """The motion with its first contact (the scene colours the two bodies from then on), and its line.
+
+    Returns:
+        ``(motion, line)``: the line for stderr, said once the page is written or served (an error
+        before that stays the only line), empty without collision geometry.
+    """
     from dataclasses import replace
 
     from .contacts import contact_lines, contact_summary, contact_sweep
 
     sweep = contact_sweep(args, robot)
     if sweep is None:
-        return motion
+        return motion, ""
     sweep.feed(motion.t, motion.q)
-    summary = contact_summary(sweep)
-    print(contact_lines(summary, strict=False).split(" (add --strict")[0], file=sys.stderr)
+    line = contact_lines(contact_summary(sweep), strict=False).split(" (add --strict")[0]
     first = sweep.report().first
-    return motion if first is None else replace(motion, contact=first.to_dict())
+    return (motion if first is None else replace(motion, contact=first.to_dict())), line
