@@ -24,11 +24,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import CollisionPairsError, UrdfError
+from ..exceptions import UrdfError
+from .collision_pairs import read_collision_pairs
 from .urdf_file import package_dirs_for
-
-#: Largest collision-pairs file read [bytes].
-MAX_PAIRS_FILE_BYTES = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -175,45 +173,6 @@ def _pair_levers(model: pin.Model, geometry: pin.GeometryModel, first: int, seco
             reach = 1.0 if _is_prismatic(model, joint) else _reach(model, joint, below, obj)
             levers[model.joints[joint].idx_v] += reach
     return levers
-
-
-def read_collision_pairs(path: str | Path, links: set[str]) -> tuple[set[frozenset[str]], set[frozenset[str]]]:
-    """The pairs an SRDF-style file disables and enables.
-
-    Args:
-        path: the file: a root element (``<robot>``) holding ``<disable_collisions link1= link2=/>``
-            and ``<enable_collisions link1= link2=/>`` elements (other elements are ignored).
-        links: the robot's link names.
-
-    Returns:
-        ``(disabled, enabled)``: sets of link-name pairs.
-
-    Raises:
-        CollisionPairsError: the file is missing, too large, not XML, or names an unknown link.
-    """
-    path = Path(path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_PAIRS_FILE_BYTES:
-            raise CollisionPairsError(str(path), f"{size} bytes, expected at most {MAX_PAIRS_FILE_BYTES}")
-        root = ET.fromstring(path.read_bytes())
-    except OSError as exc:
-        raise CollisionPairsError(str(path), f"cannot read it ({exc.strerror or exc})") from None
-    except ET.ParseError as exc:
-        raise CollisionPairsError(str(path), f"not well-formed XML ({exc})") from None
-    found: dict[str, set[frozenset[str]]] = {"disable_collisions": set(), "enable_collisions": set()}
-    for element in root.iter():
-        if element.tag not in found:
-            continue
-        pair = element.get("link1"), element.get("link2")
-        for name in pair:
-            if name is None:
-                raise CollisionPairsError(str(path), f"<{element.tag}> without link1 and link2 attributes")
-            if name not in links:
-                known = ", ".join(sorted(links))
-                raise CollisionPairsError(str(path), f"<{element.tag}> names link {name!r}, not in the robot ({known})")
-        found[element.tag].add(frozenset(pair))  # type: ignore[arg-type]
-    return found["disable_collisions"], found["enable_collisions"]
 
 
 def load_collision_model(
