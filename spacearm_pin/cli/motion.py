@@ -366,6 +366,6 @@ def cmd_torques(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(contact_lines(summary, args.strict))
         print(format_summary(summary, strict=args.strict))
+        print(contact_lines(summary, args.strict))  # last: with --strict a contact overrides the limits' status
     return 1 if args.strict and (not summary["within_all_limits"] or touched(summary)) else 0
