@@ -1,0 +1,140 @@
+"""Reactionless motion of a redundant arm on a free satellite: the reaction null space (Nenchev).
+
+At zero momentum the satellite's angular velocity (base_link axes) is ``ω_b = K(q) q̇`` with
+``K`` the angular rows of ``-H_b⁻¹ H_bm`` (Pinocchio's CRBA). Joint rates in the null space of
+``K`` leave the attitude where it is; among them the least-norm ones that move the frame's
+origin along a straight line in the inertial frame are ``q̇ = N (J*_p N)⁺ (ṗ_ref + k (p_ref - p))``,
+``N`` an orthonormal basis of ``ker K`` (``m - 3`` columns from the SVD, ``m`` moving joints),
+``J*_p`` the position rows of the generalized Jacobian, ``k`` a correction of the integrator's
+drift. ``N (J*_p N)⁺`` does not depend on the basis chosen, so the rates are continuous. The
+line is timed by a quintic rest-to-rest scaling and integrated by classical RK4 at the output
+rate. The satellite still translates (the system's CoM stays put); its attitude is held.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import SpacearmError
+from ..model.floating import FloatingRobot
+from ..model.floating_dynamics import _blocks, generalized_jacobian
+from ..model.floating_state import full_configuration
+
+#: Gain [1/s] of the correction toward the reference line (the integrator's drift only).
+TRACKING_GAIN = 5.0
+#: Least moving joints: three for the attitude, three for the position.
+MIN_JOINTS = 6
+
+
+def reaction_coupling(robot: FloatingRobot, q: np.ndarray) -> np.ndarray:
+    """``K(q)``, shape (3, n): the satellite's angular velocity [rad/s, base_link axes] per joint rate.
+
+    Args:
+        robot: the floating robot.
+        q: arm joint positions [rad or m], shape (n,).
+    """
+    h_b_inv, h_bm, _ = _blocks(robot, full_configuration(robot, q))
+    return -(h_b_inv @ h_bm)[3:6]
+
+
+@dataclass
+class ReactionlessMotion:
+    """A reactionless motion and what the planner says of it.
+
+    Attributes:
+        t: times [s], shape (N,).
+        q: joint positions [rad or m], shape (N, n).
+        qd: joint rates, shape (N, n).
+        attitude_rad: the satellite's rotation from its start [rad] at each row, the planner's own
+            account (``K(q) q̇`` integrated with the joints), shape (N,).
+        miss_m: the frame's distance from the goal [m], inertial frame, at the end.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    attitude_rad: np.ndarray
+    miss_m: float
+
+
+def frame_in_inertial(robot: FloatingRobot, q: np.ndarray, com0: np.ndarray, frame: str | None) -> np.ndarray:
+    """The frame's origin [m], inertial frame, the base attitude held at its start and the CoM at ``com0``."""
+    q_full = full_configuration(robot, q)
+    fid = robot.frame_id(frame)
+    pin.forwardKinematics(robot.model, robot.data, q_full)
+    local = pin.updateFramePlacement(robot.model, robot.data, fid).translation.copy()
+    return com0 + local - pin.centerOfMass(robot.model, robot.data, q_full)
+
+
+def reactionless_motion(
+    robot: FloatingRobot,
+    q0: np.ndarray,
+    goal: np.ndarray,
+    duration: float,
+    *,
+    rate: float = 100.0,
+    frame: str | None = None,
+    joints: np.ndarray | None = None,
+) -> ReactionlessMotion:
+    """Move the frame's origin on a straight inertial line to ``goal`` without turning the satellite.
+
+    Args:
+        robot: the floating robot.
+        q0: start joint positions [rad or m], shape (n,) (at rest, satellite at the identity pose).
+        goal: the frame's goal [m] in the inertial frame (base_link at the start), shape (3,).
+        duration: [s].
+        rate: output rows (and RK4 steps) per second [Hz].
+        frame: the frame (default the robot's tool frame).
+        joints: indices of the joints that move (default all; e.g. a hand's fingers left out).
+
+    Returns:
+        The :class:`ReactionlessMotion`.
+
+    Raises:
+        SpacearmError: fewer than :data:`MIN_JOINTS` moving joints.
+    """
+    moving = np.arange(robot.n) if joints is None else np.asarray(joints, dtype=int)
+    if len(moving) < MIN_JOINTS:
+        raise SpacearmError(
+            f"a reactionless motion needs at least {MIN_JOINTS} moving joints (3 for the attitude, 3 for the "
+            f"position), got {len(moving)}"
+        )
+    q0 = np.asarray(q0, dtype=float)
+    com0 = pin.centerOfMass(robot.model, robot.data, full_configuration(robot, q0)).copy()
+    p0 = frame_in_inertial(robot, q0, com0, frame)
+    goal = np.asarray(goal, dtype=float)
+
+    def rates(time: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s = min(max(time / duration, 0.0), 1.0)
+        shape, slope = 10 * s**3 - 15 * s**4 + 6 * s**5, (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
+        wanted = slope * (goal - p0) + TRACKING_GAIN * (
+            p0 + shape * (goal - p0) - frame_in_inertial(robot, q, com0, frame)
+        )
+        coupling = reaction_coupling(robot, q)
+        basis = np.linalg.svd(coupling[:, moving])[2][3:].T  # ker K, (m, m - 3)
+        jac = generalized_jacobian(robot, q, frame=frame)[:3, moving]
+        qd = np.zeros(robot.n)
+        qd[moving] = basis @ (np.linalg.pinv(jac @ basis, rcond=1e-8) @ wanted)
+        return qd, coupling @ qd
+
+    t = np.linspace(0.0, duration, int(np.ceil(duration * rate)) + 1)
+    q, qd, turn = np.empty((len(t), robot.n)), np.empty((len(t), robot.n)), np.zeros((len(t), 3))
+    q[0] = q0
+    for i in range(len(t)):
+        qd[i], _ = rates(t[i], q[i])
+        if i + 1 == len(t):
+            break
+        h = t[i + 1] - t[i]
+        k1, w1 = qd[i], rates(t[i], q[i])[1]
+        k2, w2 = rates(t[i] + h / 2, q[i] + h / 2 * k1)
+        k3, w3 = rates(t[i] + h / 2, q[i] + h / 2 * k2)
+        k4, w4 = rates(t[i + 1], q[i] + h * k3)
+        q[i + 1] = q[i] + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        turn[i + 1] = turn[i] + h / 6 * (w1 + 2 * w2 + 2 * w3 + w4)  # a small-angle account: it stays ~0
+    if not np.all(np.isfinite(q)):
+        raise SpacearmError("the reactionless motion diverged (a singular reaction null space on the way)")
+    miss = float(np.linalg.norm(frame_in_inertial(robot, q[-1], com0, frame) - goal))
+    return ReactionlessMotion(t, q, qd, np.linalg.norm(turn, axis=1), miss)
