@@ -51,6 +51,7 @@ def cmd_view(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         args.base = "floating"
+    motion, contact_line = _with_contact(args, robot, motion)
     floating = floating_robot(args, with_visuals=True)
     if floating is not None and motion.base_pose is None:
         raise UsageError(
@@ -71,6 +72,8 @@ def cmd_view(args: argparse.Namespace) -> int:
 
         write_text_atomic(args.html, static_html(robot, motion, frame=args.frame, floating=floating))
         print(f"wrote {args.html}")
+        if contact_line:
+            print(contact_line, file=sys.stderr)
         return 0
     from ..viewer.page import live_page
     from ..viewer.posing import Poser
@@ -86,6 +89,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     try:
         vis = build_scene(server.zmq_url, robot, motion, frame=args.frame, floating=floating)
         print(server.web_url, flush=True)
+        if contact_line:
+            print(contact_line, file=sys.stderr)
         print("serving on 127.0.0.1 only; Ctrl-C to stop", file=sys.stderr, flush=True)
         end = time.monotonic() + args.for_seconds if args.for_seconds else None
         try:
@@ -100,3 +105,23 @@ def cmd_view(args: argparse.Namespace) -> int:
         server.stop()
     print("stopped", file=sys.stderr)
     return 0
+
+
+def _with_contact(args: argparse.Namespace, robot, motion):
+    """The motion with its first contact (the scene colours the two bodies from then on), and its line.
+
+    Returns:
+        ``(motion, line)``: the line for stderr, said once the page is written or served (an error
+        before that stays the only line), empty without collision geometry.
+    """
+    from dataclasses import replace
+
+    from .contacts import contact_lines, contact_summary, contact_sweep
+
+    sweep = contact_sweep(args, robot)
+    if sweep is None:
+        return motion, ""
+    sweep.feed(motion.t, motion.q)
+    line = contact_lines(contact_summary(sweep), strict=False).split(" (add --strict")[0]
+    first = sweep.report().first
+    return (motion if first is None else replace(motion, contact=first.to_dict())), line
