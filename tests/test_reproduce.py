@@ -44,7 +44,10 @@ def runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("page_tmpdir")  # the page-only run's private work folder goes here
     procs = {
         "folder": start_cli(["reproduce", "--out", "rep"], cwd=folder_cwd, umask=0o022),
-        "page": start_cli(["reproduce", "--html", "page.html"], cwd=page_cwd, umask=0o077, env={"TMPDIR": str(tmp)}),
+        # one process (--jobs 1) against the folder run's pool: the same report (test_serial_and_parallel_...)
+        "page": start_cli(
+            ["reproduce", "--html", "page.html", "--jobs", "1"], cwd=page_cwd, umask=0o077, env={"TMPDIR": str(tmp)}
+        ),
     }
     done = {}
     for name, proc in procs.items():
@@ -256,6 +259,23 @@ def test_page_holds_every_verdict_figure_and_scene_and_nothing_from_outside(page
     claims = json.loads(embedded[0].replace("<\\/", "</"))["claims"]
     assert [(c["id"], c["verdict"]) for c in claims] == [(c["id"], c["verdict"]) for c in report["claims"]]
     assert len(page.encode("utf-8")) < MAX_PAGE_BYTES
+
+
+def test_serial_and_parallel_runs_write_the_same_report(page, report):
+    """The page-only run checked every claim in one process, the folder run in a pool: the same numbers."""
+    parsed = _parse(page)
+    embedded = [text for attrs, text in parsed.scripts if attrs.get("id") == "report-json"]
+    serial = json.loads(embedded[0].replace("<\\/", "</"))
+    assert serial["claims"] == report["claims"]
+    assert _timeless(serial["results"]) == _timeless(report["results"])
+    assert _timeless(serial["results"]) != {}
+
+
+def _timeless(x):
+    """``x`` without the keys that hold a run's durations (``verify_seconds``)."""
+    if isinstance(x, dict):
+        return {k: _timeless(v) for k, v in x.items() if not k.endswith("seconds")}
+    return [_timeless(v) for v in x] if isinstance(x, list) else x
 
 
 #: Scenes the page embeds (its 3-D motions).

@@ -221,6 +221,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="also (or, without --out, only) write the report as one self-contained HTML page: text, verdicts, "
         "figures and the 3-D motions, no network needed (about 4 MB, a few seconds more)",
     )  # fmt: skip
+    rep.add_argument(
+        "--jobs", type=positive_int, metavar="N",
+        help="processes for the independent claims (default: one per core); 1 runs them in one process, "
+        "with the same report",
+    )  # fmt: skip
     rep.set_defaults(func=cmd_reproduce)
     return parser
 

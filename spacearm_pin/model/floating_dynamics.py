@@ -199,3 +199,37 @@ def zero_momentum_velocity(
     pose = IDENTITY_POSE if base_pose is None else np.asarray(base_pose, dtype=float)
     twist = base_velocity(robot, q, qd, base_pose=pose)
     return np.concatenate([twist_world_to_local(pose, twist), np.asarray(qd, dtype=float)])
+
+
+class BaseRate:
+    """The base's angular velocity at zero momentum, one state at a time, with little overhead.
+
+    The right-hand side of an attitude integration (thousands of single states): one CRBA, then
+    ``omega = -K (h_ang - c x h_lin)`` with ``h = H_bm qd`` (the joints' momentum about base_link's
+    origin, base_link axes) and ``K = I_C^-1`` of the whole system, from the composite Pinocchio
+    keeps (``data.Ycrb[1]``: mass, CoM ``c``, ``I_C``; no cancellation on a heavy satellite). The
+    angular rows of :func:`base_velocity` at the identity pose, without its batched 6x6 inverse.
+
+    Args:
+        robot: the floating robot.
+    """
+
+    def __init__(self, robot: FloatingRobot):
+        self.robot = robot
+        self.model, self.data = robot.model, robot.model.createData()
+        self._q_full = full_configuration(robot, np.zeros(robot.n))
+        self._plain = robot.model.nq == robot.model.nv + 1  # no continuous joint: q copies in as it is
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Angular velocity [rad/s] (3,) in base_link axes for joint positions ``q`` (n,) and rates ``qd`` (n,)."""
+        if self._plain:
+            q_full = self._q_full
+            q_full[BASE_NV + 1 :] = q
+        else:
+            q_full = full_configuration(self.robot, q)
+        h = pin.crba(self.model, self.data, q_full)[:BASE_NV, BASE_NV:] @ qd  # upper triangle: complete here
+        system = self.data.Ycrb[1]
+        cx, cy, cz = system.lever
+        hx, hy, hz = h[:3]
+        torque = np.array([h[3] - (cy * hz - cz * hy), h[4] - (cz * hx - cx * hz), h[5] - (cx * hy - cy * hx)])
+        return -np.linalg.solve(system.inertia, torque)

@@ -28,7 +28,7 @@ from ..constants import FLOATING_ATOL, FLOATING_RTOL
 from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..finite import MAX_ROWS, check_size
 from ..model.floating import BASE_NQ, BASE_NV, FloatingRobot
-from ..model.floating_dynamics import momentum, system_com, zero_momentum_velocity
+from ..model.floating_dynamics import BaseRate, momentum, system_com, zero_momentum_velocity
 from ..model.floating_state import (
     IDENTITY_POSE,
     full_configuration,
@@ -294,13 +294,14 @@ class BaseReaction:
         self.com0: np.ndarray | None = None
         self.max_momentum = 0.0
         self.evaluations = 0
+        self._rate = BaseRate(robot)
         #: The followed frame's orientations in the inertial frame at the last block's rows, (N, 3, 3).
         self.rotations = np.zeros((0, 3, 3))
 
     def _omega_local(self, t: float) -> np.ndarray:
         """The base's angular velocity [rad/s] in base_link axes at time ``t`` [s] of the joint motion."""
         q, qd = self.joint_motion(np.array([t]))
-        return zero_momentum_velocity(self.robot, q[0], qd[0])[3:BASE_NV]
+        return self._rate(q[0], qd[0])
 
     def _attitudes(self, t: np.ndarray) -> np.ndarray:
         """Unit attitude quaternions (N, 4) at the rows ``t`` [s], integrated on from the last block."""

@@ -21,6 +21,8 @@ All times [s], angles [rad], velocities [rad/s], accelerations [rad/s^2].
 
 from __future__ import annotations
 
+import bisect
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -324,3 +326,47 @@ def through_waypoints(
     tau = np.clip((t - t_knots[seg]) / h[seg], 0.0, 1.0)
     pos, vel, acc = _evaluate_segments(coef, h, seg, tau)
     return JointTrajectory(t=t, q=pos, qd=vel, qdd=acc)
+
+
+def waypoint_evaluator(
+    t_knots: np.ndarray, q_knots: np.ndarray, knots: tuple[np.ndarray, np.ndarray] | None = None
+) -> Callable[[np.ndarray], JointTrajectory]:
+    """:func:`through_waypoints` with its segments' coefficients computed once, for many calls.
+
+    Args:
+        t_knots: waypoint times [s], shape (K,), strictly increasing, K >= 2.
+        q_knots: waypoint positions [rad or m], shape (K, nv).
+        knots: the velocities and accelerations at the waypoints, each (K, nv) (default: the
+            spline's, :func:`waypoint_derivatives`).
+
+    Returns:
+        ``f(t (N,)) -> JointTrajectory``, the same numbers as ``through_waypoints(t_knots, q_knots, t, knots)``
+        (an attitude integration asks for one time at a time, thousands of times).
+    """
+    t_knots = np.asarray(t_knots, float)
+    q_knots = np.asarray(q_knots, float)
+    qd_k, qdd_k = waypoint_derivatives(t_knots, q_knots) if knots is None else knots
+    h = np.diff(t_knots)
+    coef = _hermite_coefficients(h[:, None], q_knots[:-1], qd_k[:-1], qdd_k[:-1], q_knots[1:], qd_k[1:], qdd_k[1:])
+
+    knot_list, last = t_knots.tolist(), len(t_knots) - 2
+    # one time: the same operations on the segment's (6, nv) coefficients, without the batch's bookkeeping
+    scaled = [coef[0], coef[1], 2 * coef[2], 3 * coef[3], 4 * coef[4], coef[5], 6 * coef[3], 12 * coef[4]]
+
+    def evaluate(t: np.ndarray) -> JointTrajectory:
+        t = np.asarray(t, float)
+        if t.shape == (1,) and knot_list[0] <= t[0] <= knot_list[-1]:
+            k = min(max(bisect.bisect_right(knot_list, float(t[0])) - 1, 0), last)
+            s, inv_h = min(max((float(t[0]) - knot_list[k]) / h[k], 0.0), 1.0), 1.0 / h[k]
+            c0, c1, c2x2, c3x3, c4x4, c5, c3x6, c4x12 = (c[k] for c in scaled)
+            c2, c3, c4 = coef[2, k], coef[3, k], coef[4, k]
+            pos = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
+            vel = (c1 + s * (c2x2 + s * (c3x3 + s * (c4x4 + s * 5 * c5)))) * inv_h
+            acc = (c2x2 + s * (c3x6 + s * (c4x12 + s * 20 * c5))) * (inv_h * inv_h)
+            return JointTrajectory(t=t, q=pos[None], qd=vel[None], qdd=acc[None])
+        seg = segment_index(t_knots, t)
+        tau = np.clip((t - t_knots[seg]) / h[seg], 0.0, 1.0)
+        pos, vel, acc = _evaluate_segments(coef, h, seg, tau)
+        return JointTrajectory(t=t, q=pos, qd=vel, qdd=acc)
+
+    return evaluate

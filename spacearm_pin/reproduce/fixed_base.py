@@ -21,7 +21,7 @@ from ..model.floating import DEFAULT_SATELLITE_COM, DEFAULT_SATELLITE_EDGE, load
 from ..model.floating_state import full_configuration
 from ..model.limits import CAPTURE_TOLERANCE
 from ..motion.floating_motion import BaseReaction, rotation_angle
-from ..motion.trajectory import point_to_point, through_waypoints, waypoint_derivatives
+from ..motion.trajectory import point_to_point, waypoint_evaluator
 from ..viewer.motion_file import ANIMATION_FPS
 
 #: Satellite masses [kg] of the sweep (log-spaced, 10 kg to 100 t, 2.15 times apart).
@@ -77,10 +77,10 @@ def _reaction(floating, motion: JointMotion, duration: float, rate: float):
 
 
 def _knot_motion(t_knots: np.ndarray, q_knots: np.ndarray) -> JointMotion:
-    knots = waypoint_derivatives(t_knots, q_knots)  # once: the attitude integration asks for many times
+    evaluate = waypoint_evaluator(t_knots, q_knots)  # once: the attitude integration asks for many times
 
     def motion(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        traj = through_waypoints(t_knots, q_knots, np.clip(t, t_knots[0], t_knots[-1]), knots)
+        traj = evaluate(np.clip(t, t_knots[0], t_knots[-1]))
         return traj.q, traj.qd
 
     return motion

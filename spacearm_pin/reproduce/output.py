@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from .. import progress
 from ..atomic import OutputError, at_once
 from ..interrupts import raise_if_interrupted
 from ..model.robot import load_robot
@@ -34,7 +35,9 @@ from .run import NONZERO_POSE, SIM_TORQUES, Claim, model_claims, rounded, run_cl
 DEFAULT_OUT = "reproduction"
 
 
-def reproduce(out_dir: str | Path | None = DEFAULT_OUT, html: str | Path | None = None) -> dict[str, Any]:
+def reproduce(
+    out_dir: str | Path | None = DEFAULT_OUT, html: str | Path | None = None, *, jobs: int | None = None
+) -> dict[str, Any]:
     """Reproduce the paper into ``out_dir`` (``report.md``, ``report.json``, figures) and/or the page ``html``.
 
     The folder is built in a temporary folder beside it and renamed into place at the end, so
@@ -48,6 +51,8 @@ def reproduce(out_dir: str | Path | None = DEFAULT_OUT, html: str | Path | None 
         html: the self-contained HTML page (:mod:`~spacearm_pin.reproduce.html_report`), written
             atomically (inside :func:`~spacearm_pin.atomic.all_or_nothing` its rename waits for the
             end of the block), or ``None`` for none.
+        jobs: processes for the independent claims (default one per core; 1 runs them all in this
+            process; the report is the same either way).
 
     Returns:
         The JSON report (``claims``, ``figures`` and every number), with ``out_dir`` and ``html``.
@@ -72,6 +77,7 @@ def reproduce(out_dir: str | Path | None = DEFAULT_OUT, html: str | Path | None 
             raise OutputError(html, f"is the --out folder or inside it ({quote(os.fspath(target))}), which is "
                               "replaced as a whole; write the page elsewhere")  # fmt: skip
     # what reads the URDF comes before anything is created: a URDF error leaves nothing
+    progress.stage("reading the arm's URDF and checking tables 1 and 2")
     robot = load_robot(with_visuals=False)
     claims: list[Claim] = []
     model_claims(claims)
@@ -83,8 +89,9 @@ def reproduce(out_dir: str | Path | None = DEFAULT_OUT, html: str | Path | None 
             create_work_folder(work)
         motions: list[dict[str, Any]] = []
         with at_once():  # the figures go straight into the work folder, which is swapped in as a whole
-            report = _build(work, robot, claims, out_dir, start, motions, write_files=target is not None)
+            report = _build(work, robot, claims, out_dir, start, motions, write_files=target is not None, jobs=jobs)
         if html is not None:
+            progress.stage("the HTML page (figures and 3-D motions)")
             _write_page(html, report, work, motions)
         raise_if_interrupted()  # a signal whose interrupt a library swallowed: no swap
         if target is not None and out_dir is not None:
@@ -150,13 +157,14 @@ def _build(
     motions: list[dict[str, Any]],
     *,
     write_files: bool = True,
+    jobs: int | None = None,
 ) -> dict[str, Any]:
     """Run the other checks and write the figures, ``report.md`` and (last) ``report.json`` into ``work``.
 
     ``motions`` is filled with the motions to show in 3-D (see :func:`~spacearm_pin.reproduce.scenes.build_scenes`);
     without ``write_files`` only the figures are written (the page is the report).
     """
-    results = run_claims(work, robot, claims, motions)
+    results = run_claims(work, robot, claims, motions, jobs)
     report = {
         MARK_KEY: MARK_VALUE,
         "paper": "Wang Yiquan et al., Numerical simulation of trajectory planning for space manipulator, "
@@ -167,6 +175,7 @@ def _build(
     }
     if not write_files:
         return report
+    progress.stage("writing report.md and report.json")
     try:
         (work / "report.md").write_text(_markdown(claims, report), encoding="utf-8")
         report[FILES_KEY] = sorted({*os.listdir(work), REPORT_NAME})

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .. import progress
 from ..dynamics import paper_inverse_dynamics, paper_kinetic_energy
 from ..model.arm import ArmParams
 from ..model.batch import BatchRnea
@@ -159,7 +160,7 @@ def _dynamics_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]
     inertias = {name: links[name].inertia for name in MODEL_LINKS if name in links}
     plot_model_claims(inertias, (energy, reference), rel, terms, folder / MODEL_FIGURE)
     for claim in claims:
-        if claim.id in ("table2-inertia", "eq7"):
+        if claim.id == "eq7":  # and table2-inertia, made before this part (see run_claims)
             claim.figures.append(MODEL_FIGURE)
     claims.append(
         Claim(
@@ -455,24 +456,47 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
     return {"comparison": table}
 
 
-def _fixed_base_claim(claims: list[Claim], robot, folder: Path, shown: list[dict[str, Any]]) -> dict[str, Any]:
-    from ..model.floating import DEFAULT_SATELLITE_MASS, load_floating_robot
-    from ..plots import plot_mass_sweep
-    from .fixed_base import fixed_base_check, floating_rows, paper_motions, tracked_miss
+def _fixed_base_sweep(robot) -> dict[str, Any]:
+    """The fixed-base plans with the satellite free: the default satellite and the mass sweep (one part)."""
+    from .fixed_base import fixed_base_check, paper_motions
+
+    return fixed_base_check(robot, paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL))
+
+
+def _fixed_base_tracking(robot) -> dict[str, Any]:
+    """The sec. 2.2 goal tracked in the inertial frame, and the sec. 2.2 plan's rows with the satellite free."""
+    from ..model.floating import load_floating_robot
+    from .fixed_base import floating_rows, paper_motions, tracked_miss
 
     motions = paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL)
-    found = fixed_base_check(robot, motions)
-    found["tracked_inertial"] = tracked_miss(
-        load_floating_robot(with_visuals=False), np.zeros(3), INVERSE_TARGET, INVERSE_DURATION
-    )
+    floating = load_floating_robot(with_visuals=False)
+    t, q, base = floating_rows(floating, *motions[FIXED_BASE_SHOWN][:2])
+    return {
+        "tracked_inertial": tracked_miss(floating, np.zeros(3), INVERSE_TARGET, INVERSE_DURATION),
+        "rows": (t, q, base),
+    }
+
+
+#: The motion of the fixed-base check shown in 3-D.
+FIXED_BASE_SHOWN = "sec. 2.2 quintic"
+
+
+def _fixed_base_claim(
+    claims: list[Claim], folder: Path, shown: list[dict[str, Any]], found: dict[str, Any], tracking: dict[str, Any]
+) -> dict[str, Any]:
+    from ..model.floating import DEFAULT_SATELLITE_MASS
+    from ..plots import plot_mass_sweep
+
+    found["tracked_inertial"] = tracking["tracked_inertial"]
     sweep = found["sweep"]
     plot_mass_sweep(
-        np.array(sweep["masses_kg"]), {name: sweep[name] for name in motions}, folder / "fixed_base_sweep.png",
-        "the fixed-base plans on a free satellite", tolerance=CAPTURE_TOLERANCE, default=DEFAULT_SATELLITE_MASS,
+        np.array(sweep["masses_kg"]), {name: sweep[name] for name in found["default"]},
+        folder / "fixed_base_sweep.png", "the fixed-base plans on a free satellite", tolerance=CAPTURE_TOLERANCE,
+        default=DEFAULT_SATELLITE_MASS,
     )  # fmt: skip
     default = found["default"]
-    name = "sec. 2.2 quintic"
-    t, q, base = floating_rows(load_floating_robot(with_visuals=False), *motions[name][:2])
+    name = FIXED_BASE_SHOWN
+    t, q, base = tracking["rows"]
     shown.append({
         "claim": "fixed-base", "title": f"{name} plan with the {DEFAULT_SATELLITE_MASS:g} kg satellite free: it turns "
         f"{np.degrees(default[name]['max_rotation_rad']):.3g} deg, the tool misses the target by "
@@ -507,8 +531,14 @@ def _fixed_base_claim(claims: list[Claim], robot, folder: Path, shown: list[dict
     return found
 
 
-def run_claims(work: Path, robot, claims: list[Claim], motions: list[dict[str, Any]]) -> dict[str, Any]:
+def run_claims(
+    work: Path, robot, claims: list[Claim], motions: list[dict[str, Any]], jobs: int | None = None
+) -> dict[str, Any]:
     """Check the claims after the model's (verification, simulations, sec. 2.2, planners, fixed base).
+
+    The parts are independent: they run in up to ``jobs`` processes
+    (:func:`~spacearm_pin.reproduce.parallel.run_tasks`), each into lists of its own, merged here
+    in the serial order, so that the report does not depend on ``jobs``.
 
     Args:
         work: the folder the figures are written into.
@@ -516,14 +546,42 @@ def run_claims(work: Path, robot, claims: list[Claim], motions: list[dict[str, A
         claims: appended to, one :class:`Claim` per claim.
         motions: appended to, the motions to show in 3-D
             (see :func:`~spacearm_pin.reproduce.scenes.build_scenes`).
+        jobs: worker processes (default one per core; 1 runs every part here).
 
     Returns:
         The results, JSON-ready, by part.
     """
-    return {
-        "dynamics": _dynamics_claims(claims, robot, work),
-        "simulations": _sim_claims(claims, robot, work),
-        "inverse_problem": _inverse_claim(claims, robot, work, motions),
-        "planners": _planner_claims(claims, robot, work, motions),
-        "fixed_base": _fixed_base_claim(claims, robot, work, motions),
-    }
+    from .parallel import run_tasks
+
+    def part(function, with_motions: bool = False):
+        def task() -> tuple[Any, list[Claim], list[dict[str, Any]]]:
+            found: list[Claim] = []
+            shown: list[dict[str, Any]] = []
+            result = function(found, robot, work, shown) if with_motions else function(found, robot, work)
+            return result, found, shown
+
+        return task
+
+    # the longest first: the workers take them in this order
+    tasks = [
+        ("the satellite-mass sweep of the fixed-base plans", lambda: _fixed_base_sweep(robot)),
+        ("the simulations of sec. 2.1", part(_sim_claims)),
+        ("the inverse problem of sec. 2.2", part(_inverse_claim, with_motions=True)),
+        ("the inertial tracking of the sec. 2.2 goal", lambda: _fixed_base_tracking(robot)),
+        ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
+        ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
+    ]
+    sweep, sims, inverse, tracking, dynamics, planners = run_tasks(tasks, jobs)
+    results: dict[str, Any] = {}
+    for key, (result, found, shown) in (
+        ("dynamics", dynamics), ("simulations", sims), ("inverse_problem", inverse), ("planners", planners),
+    ):  # fmt: skip
+        results[key] = result
+        claims.extend(found)
+        motions.extend(shown)
+    for claim in claims:
+        if claim.id == "table2-inertia":  # the model claims' figure comes from the dynamics part
+            claim.figures.append(MODEL_FIGURE)
+    progress.stage("the fixed-base claim")
+    results["fixed_base"] = _fixed_base_claim(claims, work, motions, sweep, tracking)
+    return results

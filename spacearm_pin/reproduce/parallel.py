@@ -1,0 +1,95 @@
+"""Independent parts of the reproduction on several cores, their results in a fixed order.
+
+:func:`run_tasks` runs named, independent functions in a pool of forked processes (at most
+one per core, :func:`default_jobs`) and returns their results in the order given, so the
+report is the one a serial run writes, bit for bit (each part is seeded and depends on no
+other). With one job, or one task, everything runs in this process.
+
+The tasks are closures: a forked worker inherits them (nothing is pickled but the index of
+the task and its result). Progress: the workers print nothing (:mod:`~spacearm_pin.progress`
+is off in them); this process shows a stage line per part done and a bar over the parts.
+
+An interrupt (Ctrl-C, SIGTERM, SIGHUP: a :class:`KeyboardInterrupt`) or an error in a part
+terminates the pool and waits for its workers to end before it propagates, so the caller's
+clean-up (removing the work folder) runs after the last worker has written its last file.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from .. import progress
+
+#: The tasks of the pool being run, inherited by its forked workers.
+_TASKS: list[Callable[[], Any]] = []
+
+
+def default_jobs() -> int:
+    """The number of worker processes by default: the machine's cores (at least 1)."""
+    return max(1, os.cpu_count() or 1)
+
+
+def _worker_init() -> None:
+    """In each worker: no progress output (the parent reports the parts), and signals that end it quietly.
+
+    The parent's handlers would raise an interrupt inside the worker, which multiprocessing reports
+    with a traceback; everything a worker writes is inside the caller's work folder, which the
+    caller removes as a whole, so a worker may end on the spot. An ignored signal stays ignored.
+    """
+    progress.configure(False)
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        if signal.getsignal(signum) is not signal.SIG_IGN:
+            signal.signal(signum, signal.SIG_DFL)
+
+
+def _run_one(index: int) -> tuple[int, Any]:
+    return index, _TASKS[index]()
+
+
+def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None = None) -> list[Any]:
+    """Run independent tasks, in parallel where ``jobs`` allows, and return their results in order.
+
+    Args:
+        tasks: ``(what, function)`` pairs; ``what`` names the part in the progress lines. Start the
+            longest first: the workers take the tasks in this order.
+        jobs: worker processes (default :func:`default_jobs`; never more than there are tasks);
+            1 runs the tasks here, one after the other.
+
+    Returns:
+        ``[function() for each task]``, in the order of ``tasks``.
+
+    Raises:
+        Whatever a task raises (the first in the order given), after the pool has ended.
+    """
+    jobs = min(default_jobs() if jobs is None else max(1, int(jobs)), len(tasks))
+    results: list[Any] = []
+    with progress.bar(total=len(tasks), desc="claims", unit="part") as advance:
+        if jobs <= 1:
+            for what, function in tasks:
+                progress.stage(what)
+                results.append(function())
+                advance(1)
+            return results
+        import multiprocessing
+
+        _TASKS[:] = [function for _, function in tasks]
+        progress.stage(f"{len(tasks)} parts in {jobs} processes")
+        pool = multiprocessing.get_context("fork").Pool(jobs, initializer=_worker_init)
+        try:
+            found: dict[int, Any] = {}
+            for index, result in pool.imap_unordered(_run_one, range(len(tasks))):  # as they end
+                found[index] = result
+                progress.stage(f"done: {tasks[index][0]}")
+                advance(1)
+            results = [found[i] for i in range(len(tasks))]
+            pool.close()
+        except BaseException:
+            pool.terminate()  # the workers end (SIGTERM) before the caller removes what they wrote into
+            raise
+        finally:
+            pool.join()
+            _TASKS.clear()
+    return results
