@@ -360,12 +360,40 @@ def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:
     ]
 
 
+#: Issue target: whole-process ``reproduce`` against a whole process running the bare RNEA loop over 60 000 states.
+REPRODUCE_TARGET = 40.0
+
+
+def bench_reproduce(repeat: int) -> list[str]:
+    """Whole-process ``reproduce`` (its default parallel run, and ``--jobs 1``) against the bare RNEA process."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from spacearm_pin import default_urdf_path
+
+    folder = Path(tempfile.mkdtemp())
+    samples = 60_000
+    bare = best(lambda: script_seconds(BARE_RNEA_SCRIPT, str(default_urdf_path()), str(samples)), repeat)
+    lines = []
+    for extra in ([], ["--jobs", "1"]):
+        argv = ["reproduce", "--out", str(folder / "rep"), *extra]
+        t = best(lambda argv=argv: process_seconds(argv), repeat)
+        lines.append(
+            f"reproduce {' '.join(extra) or '(one process per core)'}: whole process {t:.2f} s = {t / bare:.1f}x a "
+            f"whole process running the bare RNEA loop over {samples} states ({bare:.3f} s; target "
+            f"{REPRODUCE_TARGET:g}x)"
+        )
+    shutil.rmtree(folder, ignore_errors=True)
+    return lines
+
+
 def main() -> None:
     """Run the benchmarks asked for and print one line per figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=300_000)
     parser.add_argument("--repeat", type=int, default=3)
-    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "sweep"]
+    names = ["verify", "lagrange-euler", "torques", "simulate", "floating", "reproduce", "sweep"]
     parser.add_argument("--only", nargs="*", choices=names, help="benchmarks to run (sweep only when named)")
     parser.add_argument("--sweep-samples", type=int, default=200, help="random states per robot of the sweep")
     args = parser.parse_args()
@@ -382,6 +410,8 @@ def main() -> None:
         lines += bench_simulate(args.repeat)
     if "floating" in only:
         lines += bench_floating(args.repeat)
+    if "reproduce" in only:
+        lines += bench_reproduce(args.repeat)
     if "sweep" in only:
         lines += bench_sweep(args.sweep_samples)
     print("\n".join(lines))

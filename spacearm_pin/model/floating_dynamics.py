@@ -37,7 +37,7 @@ def spatial_inertia_inverse(mass: np.ndarray, skew: np.ndarray, inertia: np.ndar
         inertia: rotational inertias about the centres of mass [kg m^2], shape (N, 3, 3).
     """
     rows = [inertia[:, 0], inertia[:, 1], inertia[:, 2]]
-    adjugate = np.stack([np.cross(rows[1], rows[2]), np.cross(rows[2], rows[0]), np.cross(rows[0], rows[1])], 1)
+    adjugate = np.stack([_cross(rows[1], rows[2]), _cross(rows[2], rows[0]), _cross(rows[0], rows[1])], 1)
     k = adjugate / np.einsum("ni,ni->n", rows[0], adjugate[:, 0])[:, None, None]
     skew_k = skew @ k
     out = np.empty((len(mass), BASE_NV, BASE_NV))
@@ -45,6 +45,15 @@ def spatial_inertia_inverse(mass: np.ndarray, skew: np.ndarray, inertia: np.ndar
     out[:, :3, 3:] = skew_k
     out[:, 3:, :3] = np.swapaxes(skew_k, 1, 2)  # -K C = (C K)^T: K symmetric, C skew
     out[:, 3:, 3:] = k
+    return out
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of (N, 3) arrays: ``numpy.cross``'s operations, without its overhead on small stacks."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     return out
 
 
@@ -66,9 +75,9 @@ def composite_inverse(composite: pin.Inertia) -> np.ndarray:
 
 def _blocks(robot: FloatingRobot, q_full: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(H_b^-1 (6, 6), H_bm (6, n), H_mm (n, n)) of Pinocchio's CRBA at one configuration."""
-    mass = pin.crba(robot.model, robot.data, q_full)
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    return composite_inverse(robot.data.Ycrb[1]), mass[:BASE_NV, BASE_NV:], mass[BASE_NV:, BASE_NV:]
+    mass = pin.crba(robot.model, robot.data, q_full)  # the upper triangle: H_bm complete, H_mm symmetrised
+    h_mm = mass[BASE_NV:, BASE_NV:]
+    return composite_inverse(robot.data.Ycrb[1]), mass[:BASE_NV, BASE_NV:].copy(), np.triu(h_mm) + np.triu(h_mm, 1).T
 
 
 def generalized_inertia(robot: FloatingRobot, q: np.ndarray) -> np.ndarray:
@@ -126,6 +135,8 @@ def base_velocity(
     if momentum is not None:
         placement = pin.XYZQUATToSE3(pose)
         rhs += placement.actInv(pin.Force(np.asarray(momentum, dtype=float))).vector
+    if base_pose is None:  # base_link axes are the inertial axes
+        return h_b_inv @ rhs
     return twist_local_to_world(pose, h_b_inv @ rhs)
 
 
@@ -196,7 +207,9 @@ def zero_momentum_velocity(
     The start of a simulation from given joint rates: the base twist (in base_link axes) is
     :func:`base_velocity`'s, converted with the base pose (7,) (default identity).
     """
-    pose = IDENTITY_POSE if base_pose is None else np.asarray(base_pose, dtype=float)
+    if base_pose is None:  # base_link axes are the inertial axes
+        return np.concatenate([base_velocity(robot, q, qd), np.asarray(qd, dtype=float)])
+    pose = np.asarray(base_pose, dtype=float)
     twist = base_velocity(robot, q, qd, base_pose=pose)
     return np.concatenate([twist_world_to_local(pose, twist), np.asarray(qd, dtype=float)])
 

@@ -22,6 +22,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from .. import progress
+from ..interrupts import signals_deferred
 
 #: The tasks of the pool being run, inherited by its forked workers.
 _TASKS: list[Callable[[], Any]] = []
@@ -77,8 +78,12 @@ def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None =
 
         _TASKS[:] = [function for _, function in tasks]
         progress.stage(f"{len(tasks)} parts in {jobs} processes")
-        pool = multiprocessing.get_context("fork").Pool(jobs, initializer=_worker_init)
+        pool = None
         try:
+            # a signal in the middle of the forks would be swallowed by their at-fork hooks (logging's lock):
+            # held back until every worker is started, then acted on (and the pool terminated) as usual
+            with signals_deferred():
+                pool = multiprocessing.get_context("fork").Pool(jobs, initializer=_worker_init)
             found: dict[int, Any] = {}
             for index, result in pool.imap_unordered(_run_one, range(len(tasks))):  # as they end
                 found[index] = result
@@ -87,9 +92,11 @@ def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None =
             results = [found[i] for i in range(len(tasks))]
             pool.close()
         except BaseException:
-            pool.terminate()  # the workers end (SIGTERM) before the caller removes what they wrote into
+            if pool is not None:
+                pool.terminate()  # the workers end (SIGTERM) before the caller removes what they wrote into
             raise
         finally:
-            pool.join()
+            if pool is not None:
+                pool.join()
             _TASKS.clear()
     return results

@@ -562,16 +562,16 @@ def run_claims(
 
         return task
 
-    # the longest first: the workers take them in this order
+    # the longest first (CPU seconds measured: 7, 5.8, 4.1, 4, 2.7, 1.3): the workers take them in this order
     tasks = [
         ("the satellite-mass sweep of the fixed-base plans", lambda: _fixed_base_sweep(robot)),
         ("the simulations of sec. 2.1", part(_sim_claims)),
-        ("the inverse problem of sec. 2.2", part(_inverse_claim, with_motions=True)),
         ("the inertial tracking of the sec. 2.2 goal", lambda: _fixed_base_tracking(robot)),
-        ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
+        ("the inverse problem of sec. 2.2", part(_inverse_claim, with_motions=True)),
         ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
+        ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
     ]
-    sweep, sims, inverse, tracking, dynamics, planners = run_tasks(tasks, jobs)
+    sweep, sims, tracking, inverse, planners, dynamics = run_tasks(tasks, jobs)
     results: dict[str, Any] = {}
     for key, (result, found, shown) in (
         ("dynamics", dynamics), ("simulations", sims), ("inverse_problem", inverse), ("planners", planners),
