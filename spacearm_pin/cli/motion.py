@@ -6,6 +6,7 @@ import argparse
 import json
 from typing import Any
 
+from .. import progress
 from ..constants import FLOATING_ATOL, FLOATING_RTOL, SIM_ATOL, SIM_RTOL
 from .common import (
     UsageError,
@@ -30,6 +31,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..motion.simulate import format_simulation, simulate
 
     check_outputs({"--out": args.out, "--plot": args.plot}, inputs=[resolve_urdf(args)])
+    progress.configure(not args.json, "spacearm simulate")  # the stages on a terminal
     robot = motion_robot(args)
     nv = robot.model.nv
     torque = np.array(parse_vector(args.torque, length=nv, name="--torque"))
@@ -56,6 +58,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..finite import check_finite, quiet_floating_point
 
     with quiet_floating_point():
+        progress.stage(f"integrating {args.duration:g} s of motion ({nv} joints)")
         result = simulate(
             robot.model, torque, q0=q0, v0=v0, duration=args.duration, dt=args.dt,
             rtol=SIM_RTOL if args.rtol is None else args.rtol, atol=SIM_ATOL if args.atol is None else args.atol,
@@ -95,6 +98,7 @@ def _simulate_floating(args: argparse.Namespace, robot, torque, q0, v0) -> int:
     if args.model != "aba":
         raise UsageError("--base floating simulates with Pinocchio's ABA: leave out --model")
     with quiet_floating_point():
+        progress.stage(f"integrating {args.duration:g} s of motion with the satellite free")
         motion = simulate_floating(
             robot, torque, q0=q0, v0=v0, duration=args.duration, dt=args.dt, stop_at_limits=args.stop_at_limits,
             rtol=FLOATING_RTOL if args.rtol is None else args.rtol,
@@ -256,6 +260,7 @@ def cmd_torques(args: argparse.Namespace) -> int:
 
     urdf = resolve_urdf(args)
     check_outputs({"--out": args.out, "--plot": args.plot}, inputs=[args.waypoints, urdf])
+    progress.configure(not args.json, "spacearm torques")  # a bar over the rows on a terminal
     robot = motion_robot(args)
     waypoints = read_waypoints(args.waypoints, robot.joint_names, robot.model.nv)
     if args.speed is not None and waypoints.times is not None:
@@ -290,11 +295,13 @@ def cmd_torques(args: argparse.Namespace) -> int:
 
         def blocks():
             offset = 0
-            for block in plan.blocks():
-                if args.plot:
-                    kept.append(block[(-offset) % stride :: stride])
-                offset += len(block)
-                yield block
+            with progress.bar(total=len(plan.t), desc="torques", unit="row") as advance:
+                for block in plan.blocks():
+                    if args.plot:
+                        kept.append(block[(-offset) % stride :: stride])
+                    offset += len(block)
+                    advance(len(block))
+                    yield block
 
         if args.out:
             from ..csv_table import write_csv_blocks

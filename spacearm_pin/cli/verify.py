@@ -6,7 +6,9 @@ import argparse
 import contextlib
 import json
 import sys
+from collections.abc import Callable
 
+from .. import progress
 from .common import (
     UsageError,
     check_outputs,
@@ -28,15 +30,28 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 class _Progress:
-    """Progress on stderr for long sweeps, only on a terminal."""
+    """The harness's ``(done, total)`` calls as a bar over the states (:mod:`spacearm_pin.progress`).
 
-    def __init__(self, enabled: bool):
-        self.enabled = enabled and sys.stderr.isatty()
+    Use as a context manager around the verification: the bar opens at the first call (when the
+    total is known) and closes at the end.
+    """
+
+    def __init__(self) -> None:
+        self._stack = contextlib.ExitStack()
+        self._advance: Callable[[int], None] | None = None
+        self._done = 0
+
+    def __enter__(self) -> _Progress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stack.close()
 
     def __call__(self, done: int, total: int) -> None:
-        if self.enabled and total > 50_000:
-            end = "\n" if done >= total else ""
-            print(f"\rverify: {done}/{total} states", end=end, file=sys.stderr, flush=True)
+        if self._advance is None:
+            self._advance = self._stack.enter_context(progress.bar(total=total, desc="verify", unit="state"))
+        self._advance(done - self._done)
+        self._done = done
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -59,6 +74,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
         asked = ",".join(sorted(args.checks & {"structure", "energy"}))
         raise UsageError(f"--checks {asked} with --no-structure: contradictory, expected one of them")
     urdf = resolve_urdf(args)
+    progress.configure(not args.json, "spacearm verify")  # the stage and a bar over the states on a terminal
     robot = load_robot(urdf, gravity=gravity, with_visuals=False)
     require_moving_joints(robot)
     check_samples(args.samples, robot.model.nv)
@@ -88,20 +104,22 @@ def cmd_verify(args: argparse.Namespace) -> int:
             from ..verify.floating_reference import FloatingReference
 
             reference = FloatingReference(floating, robot.model, jobs=args.jobs)
-        report = verify_dynamics(
-            model,
-            robot,  # loaded once, with --gravity
-            samples=args.samples,
-            seed=args.seed,
-            rtol=args.rtol,
-            atol=args.atol,
-            jobs=args.jobs,
-            structure="structure" in checks,
-            energy="energy" in checks,
-            diagnose="diagnosis" in checks,
-            progress=_Progress(not args.json),
-            reference=reference,
-        )
+        progress.stage(f"comparing the model with Pinocchio on {args.samples} random states and the probes")
+        with _Progress() as shown:
+            report = verify_dynamics(
+                model,
+                robot,  # loaded once, with --gravity
+                samples=args.samples,
+                seed=args.seed,
+                rtol=args.rtol,
+                atol=args.atol,
+                jobs=args.jobs,
+                structure="structure" in checks,
+                energy="energy" in checks,
+                diagnose="diagnosis" in checks,
+                progress=shown,
+                reference=reference,
+            )
     if reference is not None and args.model not in BUILTIN_MODELS and "structure" in checks:
         from ..verify.floating_reference import JACOBIAN_NAMES, check_generalized_jacobian
         from ..verify.loader import module_attribute
