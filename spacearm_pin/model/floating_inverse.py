@@ -35,6 +35,8 @@ from .floating_state import full_configuration
 CANCELLATION_RATIO = 1e4
 #: States per chunk of :meth:`ReducedInverseDynamics.solve` (bounds the memory of the CRBA blocks).
 CHUNK = 2048
+#: Chunks whose CRBA blocks are kept (:meth:`ReducedInverseDynamics._blocks`): a block of 16 384 rows.
+CACHED_CHUNKS = 8
 #: Row and column indices that read a symmetric 3x3 matrix from its upper triangle.
 _UPPER_ROW = np.minimum.outer(np.arange(3), np.arange(3))
 _UPPER_COL = np.maximum.outer(np.arange(3), np.arange(3))
@@ -84,6 +86,9 @@ class ReducedInverseDynamics:
         #: ``m |c|^2 / lambda_min(I_C)`` of the whole system at q = 0 (see :data:`CANCELLATION_RATIO`).
         self.cancellation_ratio = ratio
         self.exact = not ratio < CANCELLATION_RATIO
+        #: The last chunks' CRBA blocks by configuration (the torques and the base's reaction of one
+        #: block of rows ask for the same states): at most :data:`CACHED_CHUNKS`.
+        self._cache: dict[bytes, tuple[np.ndarray, ...]] = {}
 
     def solve(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> ReducedDynamics:
         """Torques, base twists and base accelerations for N states.
@@ -128,7 +133,23 @@ class ReducedInverseDynamics:
         return tau, v_b, None, _reduced_inertia(mass, solved)
 
     def _blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), ``H_b^-1``, ``H_b^-1 H_bm``."""
+        """Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), ``H_b^-1``, ``H_b^-1 H_bm``.
+
+        Computed once per chunk of configurations: a second call with the same ``q`` (the base's
+        reaction after the torques of the same rows) returns the same arrays (read-only).
+        """
+        key = np.ascontiguousarray(q, dtype=float).tobytes() + bytes(str(np.shape(q)), "ascii")
+        found = self._cache.get(key)
+        if found is None:
+            found = self._compute_blocks(q)
+            for array in found:
+                array.flags.writeable = False
+            if len(self._cache) >= CACHED_CHUNKS:
+                del self._cache[next(iter(self._cache))]  # the oldest
+            self._cache[key] = found
+        return found
+
+    def _compute_blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
         q_full = full_configuration(self.robot, q)
         model, data, crba = self.robot.model, self._data, pin.crba
         mass = np.empty((len(q_full), model.nv, model.nv))
