@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from spacearm_pin.model.floating import BASE_NV, load_floating_robot
 from spacearm_pin.model.floating_inverse import CHUNK, ReducedInverseDynamics
@@ -64,3 +65,39 @@ def test_cached_blocks_give_the_row_by_row_torques_and_the_fresh_reaction():
     assert not np.array_equal(dynamics(other, qd, qdd), tau)
     fast = dynamics(other[:150], qd[:150], qdd[:150])
     assert np.max(np.abs(fast - _row_by_row(robot, other[:150], qd[:150], qdd[:150])[0])) < TORQUE_RTOL * scale
+
+
+XYZ = np.array([[2.5, 0.0, 0.3], [2.0, 0.8, 0.6], [2.2, -0.5, 1.0], [2.2, 0.3, 0.2]])
+
+
+def _tables(plan):
+    """The plan's rows and floating summary with the batched rows, then with Pinocchio row by row."""
+    batched = np.concatenate(list(plan.blocks(rows=700)))
+    summary = plan.floating_summary()
+    plan.floating.kin = None  # the straightforward path: forward kinematics and centroidal momentum per row
+    plan._probes = None
+    plan.set_floating(plan.floating.robot, plan.floating.frame)
+    plan.floating.kin = None
+    plain = np.concatenate(list(plan.blocks(rows=700)))
+    assert len(plan.floating.reaction.rotations) > 0  # the loop's per-row orientations: it did run
+    return batched, summary, plain, plan.floating_summary()
+
+
+def test_batched_floating_rows_are_the_row_by_row_ones(arm_robot):
+    """``torques --base floating`` rows: the frame from the fixed-base kinematics against Pinocchio per row."""
+    from pathlib import Path
+
+    from spacearm_pin.motion.profiles import plan_profile
+    from spacearm_pin.motion.waypoints import Waypoints
+
+    w = Waypoints(Path("w"), "xyz", XYZ, np.array([0.0, 6.0, 12.0, 20.0]), [2, 3, 4, 5])
+    plan = plan_profile(w, arm_robot, rate=100, floating=load_floating_robot(with_visuals=False))
+    assert plan.floating.kin is not None  # the fast path is the one taken
+    batched, summary, plain, plain_summary = _tables(plan)
+    assert batched.shape == plain.shape == (2001, len(plan.columns))
+    scale = np.maximum(np.max(np.abs(plain), axis=0), 1e-300)
+    worst = np.max(np.abs(batched - plain) / scale, axis=0)
+    assert np.all(worst < 1e-12), dict(zip(plan.columns, worst, strict=True))
+    assert summary["max_momentum"] < 1e-9 and plain_summary["max_momentum"] < 1e-9
+    assert np.allclose(summary["waypoint_miss_inertial_m"], plain_summary["waypoint_miss_inertial_m"], atol=1e-12)
+    assert summary["max_base_rotation_rad"] == pytest.approx(plain_summary["max_base_rotation_rad"], rel=1e-12)

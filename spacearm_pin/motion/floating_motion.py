@@ -371,6 +371,59 @@ class BaseReaction:
         """
         return self.advance_with_speed(t, q, qd)[0]
 
+    def advance_batched(self, t: np.ndarray, q: np.ndarray, qd: np.ndarray, kin) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`advance_with_speed` without its loop over the rows: the frame from the fixed-base kinematics.
+
+        The frame's position and velocity relative to base_link are the fixed-base ones (``kin``, of
+        the same URDF and frame, batched), turned and moved with the base: ``p = p_b + R p_rel``,
+        ``v = v_b + omega x (R p_rel) + R v_rel``. The momentum check is one batched RNEA,
+        ``RNEA(q, 0, v) = M v`` (zero gravity), whose base rows are the total momentum about
+        base_link's origin in its axes (zero up to rounding), an algorithm other than the CRBA blocks
+        the twist comes from. :attr:`rotations` is left empty (:meth:`frame_rotations` gives them
+        where needed).
+
+        Args:
+            t: the rows' times [s], increasing, continuing the previous block's.
+            q: joint positions at them, shape (N, n).
+            qd: joint rates at them, shape (N, n).
+            kin: the followed frame's fixed-base kinematics (``tool_position``, ``tool_velocity``).
+
+        Returns:
+            Rows of :data:`BASE_COLUMNS` then ``x,y,z``, shape (N, 16), and the frame's speed [m/s] (N,).
+        """
+        robot = self.robot
+        quats = self._attitudes(t)
+        twist_local, com_local = self.dynamics.base_motion(q, qd)
+        rotations = quaternion_matrix(quats)
+        com_turned = np.einsum("nij,nj->ni", rotations, com_local)
+        if self.com0 is None:
+            self.com0 = com_turned[0].copy()
+        rows = np.empty((len(t), 16))
+        rows[:, :3], rows[:, 3:BASE_NQ] = self.com0 - com_turned, quats
+        rows[:, BASE_NQ : BASE_NQ + BASE_NV] = twist_local_to_world(rows[:, :BASE_NQ], twist_local)
+        lever = np.einsum("nij,nj->ni", rotations, kin.tool_position(q))
+        rows[:, 13:16] = rows[:, :3] + lever
+        velocity = rows[:, 7:10] + np.cross(rows[:, 10:13], lever)
+        velocity += np.einsum("nij,nj->ni", rotations, kin.tool_velocity(q, qd))
+        q_full = np.ascontiguousarray(full_configuration(robot, q).T)
+        v_full = np.ascontiguousarray(np.concatenate([twist_local, qd], axis=1).T)
+        forces = np.empty_like(v_full)
+        pool, jobs = self.dynamics.pool, self.dynamics.jobs
+        pin.rneaInParallel(jobs, pool, q_full, np.zeros_like(v_full), v_full, forces)
+        self.max_momentum = max(self.max_momentum, float(np.max(np.abs(forces[:BASE_NV]))))
+        self.rotations = np.zeros((0, 3, 3))
+        return rows, np.linalg.norm(velocity, axis=1)
+
+    def frame_rotations(self, q: np.ndarray, base_pose: np.ndarray) -> np.ndarray:
+        """The followed frame's orientations (K, 3, 3), inertial frame, at joint positions (K, n), base poses (K, 7)."""
+        robot = self.robot
+        fid = robot.frame_id(self.frame)
+        out = np.empty((len(q), 3, 3))
+        for i, qf in enumerate(full_configuration(robot, q, base_pose)):
+            pin.framesForwardKinematics(robot.model, robot.data, qf)
+            out[i] = robot.data.oMf[fid].rotation
+        return out
+
 
 class FloatingProfile:
     """The dynamics of a torque profile with the satellite free: reduced torques, the base's reaction.
@@ -385,6 +438,8 @@ class FloatingProfile:
         joint_motion: the plan's joint trajectory at any times, ``f(t) -> (q, qd)``.
         frame: the followed frame.
         jobs: threads for the batched RNEA.
+        kin: the frame's fixed-base kinematics (of the same URDF and frame): the rows without a loop
+            over them (:meth:`BaseReaction.advance_batched`); ``None``: Pinocchio row by row.
     """
 
     columns: tuple[str, ...] = tuple(BASE_COLUMNS)
@@ -395,6 +450,7 @@ class FloatingProfile:
         joint_motion: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
         frame: str | None,
         jobs: int = 1,
+        kin=None,
     ):
         from ..model.floating_inverse import ReducedInverseDynamics
 
@@ -402,6 +458,7 @@ class FloatingProfile:
         self.frame = frame
         self.dynamics = ReducedInverseDynamics(robot, jobs)
         self.reaction = BaseReaction(robot, joint_motion, frame, self.dynamics)
+        self.kin = kin
         self.max_rotation = 0.0
         self.at_waypoints: list[np.ndarray] = []
         self.rotations_at_waypoints: list[np.ndarray] = []
@@ -431,6 +488,9 @@ class FloatingProfile:
 
     def rows(self, t: np.ndarray, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The base columns (N, 13), the frame's inertial position (N, 3) and speed [m/s] (N,) at rows ``t``."""
-        table, speeds = self.reaction.advance_with_speed(t, q, qd)
+        if self.kin is not None:
+            table, speeds = self.reaction.advance_batched(t, q, qd, self.kin)
+        else:
+            table, speeds = self.reaction.advance_with_speed(t, q, qd)
         self.max_rotation = max(self.max_rotation, float(np.max(rotation_angle(table[:, 3:7]))))
         return table[:, :13], table[:, 13:16], speeds

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..finite import check_finite, check_size
 from ..model.batch import BatchRnea
+from ..model.floating import BASE_NQ
 from ..model.limits import TIP_SPEED_LIMIT
 from ..model.robot import Robot
 from .frame_kinematics import FrameKinematics, Kinematics
@@ -241,7 +242,9 @@ class ProfilePlan:
             last[0] = traj.q[-1]
             return traj.q, traj.qd
 
-        self.floating = FloatingProfile(robot, joint_motion, frame or self.kin.frame, self.jobs)
+        followed = frame or self.kin.frame
+        kin = self.kin if followed == self.kin.frame else None  # the fixed-base kinematics of the same frame
+        self.floating = FloatingProfile(robot, joint_motion, followed, self.jobs, kin=kin)
 
     def _trajectory(self, t: np.ndarray, seed: np.ndarray, accelerations: bool = True) -> JointTrajectory:
         if self.tracking is not None:
@@ -321,7 +324,14 @@ class ProfilePlan:
             if self.floating is not None:
                 at_knots = np.isin(part.trajectory.t, self.t_knots)
                 self.floating.at_waypoints.extend(part.p_tool[at_knots])
-                self.floating.rotations_at_waypoints.extend(self.floating.reaction.rotations[at_knots])
+                reaction = self.floating.reaction
+                if len(reaction.rotations) == len(at_knots):
+                    self.floating.rotations_at_waypoints.extend(reaction.rotations[at_knots])
+                elif np.any(at_knots):  # the batched rows: the frame's orientation at the waypoints only
+                    poses = part.base[at_knots, :BASE_NQ]  # base_link origin and quaternion
+                    self.floating.rotations_at_waypoints.extend(
+                        reaction.frame_rotations(part.trajectory.q[at_knots], poses)
+                    )
             yield table
 
     def floating_summary(self) -> dict[str, Any]:
