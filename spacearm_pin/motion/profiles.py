@@ -327,7 +327,7 @@ class ProfilePlan:
                 reaction = self.floating.reaction
                 if len(reaction.rotations) == len(at_knots):
                     self.floating.rotations_at_waypoints.extend(reaction.rotations[at_knots])
-                elif np.any(at_knots):  # the batched rows: the frame's orientation at the waypoints only
+                elif np.any(at_knots) and part.base is not None:  # batched rows: the orientation at waypoints only
                     poses = part.base[at_knots, :BASE_NQ]  # base_link origin and quaternion
                     self.floating.rotations_at_waypoints.extend(
                         reaction.frame_rotations(part.trajectory.q[at_knots], poses)
