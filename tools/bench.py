@@ -232,6 +232,12 @@ def bench_torques(repeat: int) -> list[str]:
         f"the same with --base floating (the satellite's reaction, the reduced torques): {floating:.3f} s = "
         f"{floating / t:.2f}x the fixed base, {floating / bare:.2f}x the bare process",
     ]
+    cpu_fixed = min(_wall_and_cpu(argv)[1] for _ in range(repeat))
+    cpu_floating = min(_wall_and_cpu([*argv, "--base", "floating"])[1] for _ in range(repeat))
+    lines.append(
+        f"CPU time of the same processes: fixed base {cpu_fixed:.2f} s, --base floating {cpu_floating:.2f} s = "
+        f"{cpu_floating / cpu_fixed:.2f}x (target 2x)"
+    )
     robot_waypoints = folder / "r.csv"
     robot_waypoints.write_text(ROBOT_WAYPOINTS)
     for name in ("ur5", "xarm7"):
@@ -360,6 +366,20 @@ def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:
     ]
 
 
+def _wall_and_cpu(argv: list[str]) -> tuple[float, float]:
+    """Wall time [s] of a whole ``spacearm`` process and its CPU time [s] (user + system, its workers included).
+
+    On a loaded machine the CPU time says what the work costs, the wall time what the other
+    processes left of the cores.
+    """
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall = process_seconds(argv)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 #: Issue target: whole-process ``reproduce`` against a whole process running the bare RNEA loop over 60 000 states.
 REPRODUCE_TARGET = 40.0
 
@@ -378,11 +398,12 @@ def bench_reproduce(repeat: int) -> list[str]:
     lines = []
     for extra in ([], ["--jobs", "1"]):
         argv = ["reproduce", "--out", str(folder / "rep"), *extra]
-        t = best(lambda argv=argv: process_seconds(argv), repeat)
+        timings = [_wall_and_cpu(argv) for _ in range(repeat)]
+        t, cpu = min(w for w, _ in timings), min(c for _, c in timings)
         lines.append(
             f"reproduce {' '.join(extra) or '(one process per core)'}: whole process {t:.2f} s = {t / bare:.1f}x a "
             f"whole process running the bare RNEA loop over {samples} states ({bare:.3f} s; target "
-            f"{REPRODUCE_TARGET:g}x)"
+            f"{REPRODUCE_TARGET:g}x); CPU time of the process and its workers {cpu:.1f} s"
         )
     shutil.rmtree(folder, ignore_errors=True)
     return lines
