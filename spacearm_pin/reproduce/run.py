@@ -531,6 +531,15 @@ def _fixed_base_claim(
     return found
 
 
+def _import_what_the_parts_share() -> None:
+    """Import the libraries every part uses (matplotlib's Agg backend, scipy's integrators) in this process."""
+    import scipy.integrate  # noqa: F401
+
+    from ..plots import _pyplot
+
+    _pyplot()
+
+
 def run_claims(
     work: Path, robot, claims: list[Claim], motions: list[dict[str, Any]], jobs: int | None = None
 ) -> dict[str, Any]:
@@ -571,6 +580,7 @@ def run_claims(
         ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
         ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
     ]
+    _import_what_the_parts_share()  # once, before the workers fork, rather than once in each
     sweep, sims, tracking, inverse, planners, dynamics = run_tasks(tasks, jobs)
     results: dict[str, Any] = {}
     for key, (result, found, shown) in (
