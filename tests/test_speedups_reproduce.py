@@ -87,6 +87,26 @@ def _fails() -> None:
     raise ValueError("part 2 failed")
 
 
+def _cannot_write() -> None:
+    from spacearm_pin.atomic import OutputError
+
+    raise OutputError("rep/fig.png", "no space left on the device")
+
+
+def test_an_error_with_data_in_a_worker_reaches_the_caller_whole():
+    """Found by the full-disk test: an OutputError (path, reason) did not unpickle and the pool hung."""
+    from spacearm_pin.atomic import OutputError
+
+    for jobs in (1, 2):
+        with pytest.raises(OutputError) as raised:
+            run_tasks([("a", lambda: 1), ("figures", _cannot_write)], jobs=jobs)
+        assert raised.value.path == "rep/fig.png" and raised.value.reason == "no space left on the device"
+        assert str(raised.value) == "cannot write 'rep/fig.png': no space left on the device" or "rep/fig.png" in str(
+            raised.value
+        )
+    assert not _children(os.getpid())
+
+
 def test_run_tasks_keeps_the_order_given_with_any_number_of_workers():
     tasks = [(f"part {k}", lambda k=k: (k, os.getpid(), _seeded(k))) for k in range(5)]
     serial = run_tasks(tasks, jobs=1)

@@ -46,8 +46,29 @@ def _worker_init() -> None:
             signal.signal(signum, signal.SIG_DFL)
 
 
+class _Raised:
+    """An exception of a worker, sent back without its ``__init__`` (the toolkit's errors carry data as arguments).
+
+    Pickling an exception calls its class with ``args`` on the way back, which fails for an
+    :class:`~spacearm_pin.atomic.OutputError` (path, reason) and would leave the pool waiting; here
+    its class, ``args`` and attributes travel, and :meth:`rebuild` puts them back together.
+    """
+
+    def __init__(self, exc: Exception):
+        self.kind, self.args, self.state = type(exc), exc.args, dict(vars(exc))
+
+    def rebuild(self) -> Exception:
+        exc = self.kind.__new__(self.kind)
+        exc.args = self.args
+        vars(exc).update(self.state)
+        return exc
+
+
 def _run_one(index: int) -> tuple[int, Any]:
-    return index, _TASKS[index]()
+    try:
+        return index, _TASKS[index]()
+    except Exception as exc:  # a failed part: the parent raises it
+        return index, _Raised(exc)
 
 
 def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None = None) -> list[Any]:
@@ -63,7 +84,8 @@ def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None =
         ``[function() for each task]``, in the order of ``tasks``.
 
     Raises:
-        Whatever a task raises (the first in the order given), after the pool has ended.
+        Whatever a task raises (run here: the first in the order given; in the pool: the first to
+        fail), after the pool has ended.
     """
     jobs = min(default_jobs() if jobs is None else max(1, int(jobs)), len(tasks))
     results: list[Any] = []
@@ -86,6 +108,8 @@ def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None =
                 pool = multiprocessing.get_context("fork").Pool(jobs, initializer=_worker_init)
             found: dict[int, Any] = {}
             for index, result in pool.imap_unordered(_run_one, range(len(tasks))):  # as they end
+                if isinstance(result, _Raised):
+                    raise result.rebuild()
                 found[index] = result
                 progress.stage(f"done: {tasks[index][0]}")
                 advance(1)
