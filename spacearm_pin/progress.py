@@ -26,6 +26,8 @@ from contextlib import contextmanager
 __all__ = ["bar", "configure", "enabled", "stage"]
 
 _state = {"enabled": False, "prefix": "spacearm"}
+#: Widest bar [characters], and its width where the terminal does not say.
+BAR_WIDTH = 100
 
 
 def configure(wanted: bool, prefix: str = "spacearm") -> bool:
@@ -70,7 +72,11 @@ def bar(total: int, desc: str, unit: str = "it") -> Iterator[Callable[[int], Non
     if not _state["enabled"]:
         yield lambda n: None
         return
+    import shutil
+
     from tqdm import tqdm
 
-    with tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False, dynamic_ncols=True) as handle:
+    # a fixed width: tqdm's dynamic_ncols draws nothing on a terminal that reports 0 columns (a new pty)
+    width = min(shutil.get_terminal_size((BAR_WIDTH, 24)).columns or BAR_WIDTH, BAR_WIDTH)
+    with tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False, ncols=width) as handle:
         yield handle.update

@@ -49,3 +49,14 @@ def test_stage_and_bar_on_a_terminal(monkeypatch):
     text = stream.getvalue()
     assert "spacearm reproduce: the sec. 2.1 runs\n" in text
     assert "sweep:" in text and "/4 [" in text and "sample/s" in text  # tqdm redraws at most every 0.1 s
+
+
+def test_bar_is_drawn_on_a_terminal_that_reports_no_width(monkeypatch):
+    stream = _Terminal()
+    monkeypatch.setattr("sys.stderr", stream)
+    monkeypatch.setenv("COLUMNS", "0")
+    monkeypatch.setattr("os.get_terminal_size", lambda *a: __import__("os").terminal_size((0, 0)))
+    progress.configure(True)
+    with progress.bar(3, "rows", unit="row") as advance:
+        advance(3)
+    assert "rows:" in stream.getvalue() and "/3 [" in stream.getvalue()
