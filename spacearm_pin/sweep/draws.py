@@ -47,18 +47,21 @@ def triangle_problem(moments: np.ndarray) -> str | None:
 def _draw(parameter: Parameter, rng: np.random.Generator) -> Any:
     a, b = (np.asarray(x, float) for x in parameter.args)
     size = parameter.kind.size
-    if parameter.how == "normal":
-        x = rng.normal(a, b, size)
-    elif parameter.how == "uniform":
-        x = rng.uniform(a, b, size)
-    else:  # lognormal: median a, sigma b of the logarithm
-        x = np.exp(rng.normal(np.log(a), b, size))
+    with np.errstate(all="ignore"):  # a huge spread overflows to inf: refused by _physical, redrawn
+        if parameter.how == "normal":
+            x = rng.normal(a, b, size)
+        elif parameter.how == "uniform":
+            x = rng.uniform(a, b, size)
+        else:  # lognormal: median a, sigma b of the logarithm
+            x = np.exp(rng.normal(np.log(a), b, size))
     return float(x[0]) if size == 1 else tuple(float(v) for v in x)
 
 
 def _physical(parameter: Parameter, value: Any, check: Consistency | None) -> str | None:
     kind = parameter.kind
     values = [value] if kind.size == 1 else list(value)
+    if not all(np.isfinite(values)):
+        return f"a drawn value {values} is not finite"
     if kind.lower is not None and any(v < kind.lower or (v == kind.lower and not kind.inclusive) for v in values):
         return f"a drawn value {values} is not > {kind.lower:g}"
     if parameter.name == "satellite.inertia":

@@ -245,9 +245,14 @@ def _number_or_vector(path: Path, where: str, x: Any, size: int) -> Any:
     """A finite number (size 1) or a 3-vector as a tuple; a scalar spread of a vector is broadcast."""
 
     def finite(v: Any) -> float:
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise SweepSpecError(path, where, f"{v!r}: expected a finite number")
-        return float(v)
+        try:  # a TOML integer beyond a float's range (10**400) overflows: not a finite number either
+            number = float(v) if isinstance(v, int | float) and not isinstance(v, bool) else math.nan
+        except OverflowError:
+            number = math.nan
+        if not math.isfinite(number):
+            shown = repr(v) if len(repr(v)) <= 40 else f"{repr(v)[:20]}...({len(repr(v))} characters)"
+            raise SweepSpecError(path, where, f"{shown}: expected a finite number")
+        return number
 
     if size == 1:
         return finite(x)
@@ -270,14 +275,20 @@ def _grid(path: Path, where: str, how: str, args: Any, kind: ParameterKind) -> l
         raise SweepSpecError(path, where, "expected [FIRST, LAST, COUNT]")
     count = args[2]
     if not isinstance(count, int) or isinstance(count, bool) or not 1 <= count <= MAX_SAMPLES:
-        raise SweepSpecError(path, where, f"COUNT {count!r}: expected a whole number from 1 to {MAX_SAMPLES}")
+        shown = repr(count) if len(repr(count)) <= 40 else f"{repr(count)[:20]}...({len(repr(count))} characters)"
+        raise SweepSpecError(path, where, f"COUNT {shown}: expected a whole number from 1 to {MAX_SAMPLES}")
     first, last = (np.asarray(_number_or_vector(path, where, v, kind.size), float) for v in args[:2])
     if how == "logspace":
         if np.any(first <= 0) or np.any(last <= 0):
             raise SweepSpecError(path, where, "logspace's FIRST and LAST are values (numpy.geomspace): expected > 0")
-        grid = np.geomspace(first, last, count)
+        with np.errstate(all="ignore"):
+            grid = np.geomspace(first, last, count)
     else:
-        grid = np.linspace(first, last, count)
+        with np.errstate(all="ignore"):  # FIRST and LAST near the float range: LAST - FIRST overflows
+            grid = np.linspace(first, last, count)
+    if not np.all(np.isfinite(grid)):
+        raise SweepSpecError(path, where, "FIRST and LAST are beyond the float range's arithmetic: expected "
+                             "numbers within +-1e300")  # fmt: skip
     return [float(g) if kind.size == 1 else tuple(float(x) for x in g) for g in grid]
 
 
