@@ -20,6 +20,8 @@ from spacearm_pin.cli import main
 from spacearm_pin.cli import sweep as cli_sweep
 from spacearm_pin.sweep.engine import InProcess
 
+from .hostile import assert_unchanged, run_cli, snapshot
+
 WAYPOINTS = "x,y,z\n2.0,0.5,1.0\n1.8,-0.4,1.2\n2.2,0.3,0.6\n"
 #: Three quick fixed-base samples.
 SMALL = (
@@ -90,3 +92,24 @@ def test_numbers_beyond_the_float_range_are_one_line(tmp_path, capsys, body, fra
     spec = _write(tmp_path, f'{head}[options]\nwaypoints = "wp.csv"\nbase = "floating"\n[parameters]\n{body}\n')
     _one_line(capsys, 2, ["sweep", str(spec), "--out", str(tmp_path / "r.parquet")], fragment)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml", "wp.csv"]
+
+
+# --- view: a floating profile with some of the satellite's pose columns ----------------------------------------
+
+
+@pytest.mark.parametrize("dropped", [("base_qx", "base_qy"), ("base_x",)])
+@pytest.mark.parametrize("base", [[], ["--base", "floating"]])
+def test_view_of_a_profile_with_some_base_columns_is_one_line_naming_them(tmp_path, dropped, base):
+    """Without --base floating it was shown as a fixed-base motion; with it, the error said the file has none."""
+    from spacearm_pin.viewer.motion_file import BASE_POSE_COLUMNS
+
+    header = ["t", "q1", "q2", "q3", *BASE_POSE_COLUMNS]
+    row = ["0", "0.1", "0.2", "0.3", "0", "0", "0", "0", "0", "0", "1"]
+    keep = [k for k, name in enumerate(header) if name not in dropped]
+    lines = [header, row, ["1", *row[1:]]]
+    (tmp_path / "p.csv").write_text("".join(",".join(line[k] for k in keep) + "\n" for line in lines))
+    before = snapshot(tmp_path)
+    proc = run_cli(["view", "p.csv", *base, "--html", "v.html"], cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert f"not {', '.join(dropped)}" in proc.stderr and "expected all of base_x" in proc.stderr, proc.stderr
+    assert_unchanged(before, tmp_path)

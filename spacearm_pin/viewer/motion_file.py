@@ -140,6 +140,12 @@ def _header_names(path: Path, header: list[str]) -> list[str]:
     names = ["t", *(f"q{k + 1}" for k in range(count))]
     if all(c in header for c in BASE_POSE_COLUMNS):
         names += list(BASE_POSE_COLUMNS)
+    elif any(c in header for c in BASE_POSE_COLUMNS):  # some of the satellite's pose: not a fixed-base motion either
+        missing = [c for c in BASE_POSE_COLUMNS if c not in header]
+        raise MotionFileError(
+            path, f"has some of the satellite's pose columns but not {', '.join(missing)} (expected all of "
+            f"{','.join(BASE_POSE_COLUMNS)}, as torques and simulate --base floating write them, or none)",
+        )  # fmt: skip
     stray = sorted(h for h in header if h[:1] == "q" and h[1:].isdigit() and h not in names)
     if stray:
         raise MotionFileError(path, f"column {stray[0]} without the columns before it (expected q1..qN)")
