@@ -12,8 +12,16 @@ cluster (slow).
 
 from __future__ import annotations
 
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from spacearm_pin.cli import main
@@ -92,6 +100,169 @@ def test_numbers_beyond_the_float_range_are_one_line(tmp_path, capsys, body, fra
     spec = _write(tmp_path, f'{head}[options]\nwaypoints = "wp.csv"\nbase = "floating"\n[parameters]\n{body}\n')
     _one_line(capsys, 2, ["sweep", str(spec), "--out", str(tmp_path / "r.parquet")], fragment)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml", "wp.csv"]
+
+
+# --- the options: --out, --workers, --scheduler, before any work ------------------------------------------------
+
+
+def test_an_out_that_is_a_fifo_or_empty_is_refused_before_any_work(tmp_path, capsys, monkeypatch, in_process):
+    """A FIFO --out ran every sample, then failed and left a parts folder; ``--out ''`` wrote spec.parquet."""
+    spec = _write(tmp_path)
+    os.mkfifo(tmp_path / "fifo.parquet")
+    ran = []
+    monkeypatch.setattr("spacearm_pin.sweep.run.run_sweep", lambda *a, **k: ran.append(1))
+    before = snapshot(tmp_path)
+    _one_line(capsys, 2, ["sweep", str(spec), "--out", str(tmp_path / "fifo.parquet")], "is not a regular file")
+    _one_line(capsys, 2, ["sweep", str(spec), "--out", ""], "--out '': expected a .parquet file")
+    assert not ran
+    assert_unchanged(before, tmp_path)
+
+
+def test_workers_far_beyond_the_cores_are_refused_by_a_named_limit(tmp_path, capsys, monkeypatch):
+    """--workers 1000000 started a local cluster of a million processes."""
+    from spacearm_pin.sweep.engine import max_local_workers
+
+    spec = _write(tmp_path)
+    monkeypatch.setattr(cli_sweep, "_executor", lambda *a: pytest.fail("a cluster was started"))
+    _one_line(capsys, 2, ["sweep", str(spec), "--workers", str(10**6)], "--workers 1000000", "MAX_WORKERS_PER_CORE")
+    assert max_local_workers() >= 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml", "wp.csv"]
+
+
+def test_a_tls_scheduler_without_certificates_is_one_line_and_leaves_nothing(tmp_path, capsys):
+    """tls:// without Dask's TLS configuration was a TypeError traceback that left a parts folder."""
+    spec = _write(tmp_path)
+    out = tmp_path / "r.parquet"
+    _one_line(capsys, 3, ["sweep", str(spec), "--out", str(out), "--scheduler", "tls://127.0.0.1:9"],
+              "tls:// needs the client's certificates", "nothing kept")  # fmt: skip
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml", "wp.csv"]
+
+
+# --- the parts folder: only what the sweep wrote is removed; a part not ours is one line ------------------------
+
+
+def test_a_file_of_the_users_in_the_parts_folder_is_kept(tmp_path, capsys, monkeypatch, in_process):
+    """The end of a sweep removed the parts folder with shutil.rmtree: the user's file in it too."""
+    spec = _write(tmp_path)
+    parts = _interrupted_parts(tmp_path, spec, monkeypatch, capsys)
+    (parts / "notes.txt").write_text("mine\n")
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "r.parquet"), "--resume", "--json"]) == 0
+    assert sorted(p.name for p in parts.iterdir()) == ["notes.txt"]
+    assert (parts / "notes.txt").read_text() == "mine\n"
+    assert pq.read_table(tmp_path / "r.parquet").column("sample").to_pylist() == [0, 1, 2]
+
+
+def test_a_linked_parts_folder_keeps_its_link_and_the_command_succeeds(tmp_path, capsys, monkeypatch, in_process):
+    """A parts folder that is a symbolic link: rmtree refused it after the outputs were written (exit 2)."""
+    spec = _write(tmp_path)
+    parts = _interrupted_parts(tmp_path, spec, monkeypatch, capsys)
+    elsewhere = tmp_path / "big-disk"
+    elsewhere.mkdir()
+    parts.rename(elsewhere / "parts")
+    parts.symlink_to(elsewhere / "parts")
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "r.parquet"), "--resume", "--json"]) == 0
+    assert parts.is_symlink() and list((elsewhere / "parts").iterdir()) == []
+    assert pq.read_table(tmp_path / "r.parquet").num_rows == 3
+
+
+@pytest.mark.parametrize("damage", ["garbage", "truncated", "foreign", "folder"])
+def test_a_part_that_is_not_ours_is_one_line_naming_it_and_is_kept(tmp_path, capsys, monkeypatch, in_process, damage):
+    """A corrupted, truncated or foreign part (or a folder of that name) was a pyarrow traceback."""
+    spec = _write(tmp_path)
+    parts = _interrupted_parts(tmp_path, spec, monkeypatch, capsys)
+    part = parts / ("chunk-000000005-000000006.parquet" if damage == "foreign" else "chunk-000000000-000000000.parquet")
+    if damage == "garbage":
+        part.write_text("not parquet\n")
+    elif damage == "truncated":
+        part.write_bytes(part.read_bytes()[:100])
+    elif damage == "foreign":
+        pq.write_table(pa.table({"a": [1, 2]}), part)
+    else:
+        part.unlink()
+        part.mkdir()
+        (part / "keep").write_text("x\n")
+    before = snapshot(tmp_path)
+    _one_line(capsys, 2, ["sweep", str(spec), "--out", str(tmp_path / "r.parquet"), "--resume"],
+              part.name, "is not a part of this sweep")  # fmt: skip
+    assert_unchanged(before, tmp_path)
+
+
+# --- a full disk ------------------------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 64 KiB tmpfs (root only), unmounted after the test."""
+    folder = tmp_path / "disk"
+    folder.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], capture_output=True)
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here ({done.stderr.decode().strip() or 'not root'})")
+    yield folder
+    subprocess.run(["umount", str(folder)])
+
+
+def _fill(folder: Path, leave_kib: int) -> None:
+    st = os.statvfs(folder)
+    free = st.f_bavail * st.f_frsize
+    (folder / "fill").write_bytes(b"\0" * max(0, free - leave_kib * 1024))
+
+
+def test_a_full_disk_at_the_start_leaves_no_empty_parts_folder(tmp_path, capsys, small_disk, in_process):
+    """No room for sweep.json left an empty parts folder, which then blocked every run ("not a sweep's")."""
+    spec = _write(tmp_path)
+    _fill(small_disk, 0)
+    out = small_disk / "r.parquet"
+    for _ in range(2):  # the second run gets the same error, not "exists and is not a sweep's part folder"
+        _one_line(capsys, 2, ["sweep", str(spec), "--out", str(out)], "sweep.json", "no space left")
+        assert sorted(p.name for p in small_disk.iterdir()) == ["fill"]
+
+
+def test_a_full_disk_at_the_end_says_the_samples_are_kept(tmp_path, capsys, small_disk, in_process):
+    """Every sample done, then no room for the table: the error named only the file, not the parts kept."""
+    spec = _write(tmp_path)
+    out = small_disk / "r.parquet"
+    _fill(small_disk, 32)  # room for the three parts (about 6 KiB each), not for the table and its CSV
+    err = _one_line(capsys, 2, ["sweep", str(spec), "--out", str(out)], "no space left",
+                    f"all 3 samples are kept in {out}.parts", "--resume")  # fmt: skip
+    assert not out.exists() and not out.with_suffix(".csv").exists(), err
+    (small_disk / "fill").unlink()
+    assert main(["sweep", str(spec), "--out", str(out), "--resume", "--json"]) == 0
+    assert pq.read_table(out).column("sample").to_pylist() == [0, 1, 2]
+    assert sorted(p.name for p in small_disk.iterdir()) == ["r.csv", "r.parquet"]
+
+
+# --- Ctrl-C at the terminal: SIGINT to the whole process group --------------------------------------------------
+
+
+@pytest.mark.slow
+def test_ctrl_c_to_the_process_group_is_one_line_then_resume_finishes(tmp_path):
+    """The local cluster's workers got the terminal's SIGINT too and each printed a KeyboardInterrupt traceback."""
+    spec = _write(tmp_path, "chunk = 1\n" + SMALL.replace("[1, 2, 3]", "[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]"))
+    out = tmp_path / "r.parquet"
+    env = dict(os.environ, MPLBACKEND="Agg")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "spacearm_pin", "sweep", str(spec), "--out", str(out), "--workers", "2"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, env=env,
+    )  # fmt: skip
+    try:
+        parts = tmp_path / "r.parquet.parts"
+        end = time.monotonic() + 120
+        while time.monotonic() < end and not (parts.exists() and len(list(parts.glob("chunk-*.parquet"))) >= 2):
+            time.sleep(0.05)
+        os.killpg(process.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait(10)
+    assert process.returncode == 130, err
+    assert err.count("\n") == 1 and err.startswith("spacearm: interrupted by SIGINT; ") and "--resume" in err, err
+    done = run_cli(["sweep", spec, "--out", out, "--resume", "--json", "--workers", "1"], timeout=180)
+    assert done.returncode == 0, done.stderr
+    rows = pq.read_table(out).to_pylist()
+    assert [r["sample"] for r in rows] == list(range(12)) and all(r["error"] is None for r in rows)
+    assert all(math.isfinite(r["peak_torque_j1"]) for r in rows)
 
 
 # --- view: a floating profile with some of the satellite's pose columns ----------------------------------------

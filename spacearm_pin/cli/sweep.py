@@ -172,18 +172,28 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """``spacearm sweep``: run the spec's samples, write the table, print the summary."""
     from .. import progress
     from ..exceptions import SpacearmError
-    from ..sweep.results import PartStore, fingerprint, write_results
+    from ..sweep.results import PartStore, fingerprint
+    from ..sweep.summary import format_summary
     from .common import check_outputs
 
     if args.scheduler is not None and args.workers is not None:
         raise UsageError("--scheduler and --workers: the scheduler's cluster has its own workers; give one of them")
+    from ..sweep.engine import MAX_WORKERS_PER_CORE, cpu_count, max_local_workers
+
+    if args.workers is not None and args.workers > max_local_workers():
+        raise UsageError(f"--workers {args.workers}: expected 1 to {max_local_workers()} local worker processes "
+                         f"(MAX_WORKERS_PER_CORE = {MAX_WORKERS_PER_CORE} on {cpu_count()} core(s))")  # fmt: skip
     spec, options, job, samples, urdf_text = prepare(args.spec)
     urdf = job.options["urdf"]
     job_options = job.options
-    out = Path(args.out) if args.out else Path(spec.path.stem + ".parquet")
+    out = Path(args.out) if args.out is not None else Path(spec.path.stem + ".parquet")
     if out.suffix != ".parquet":
         raise UsageError(f"--out {args.out!r}: expected a .parquet file (its .csv twin is written beside it)")
     csv = out.with_suffix(".csv")
+    for path in (out, csv):  # a FIFO or a device: the table, its twin and the parts folder need real files
+        if path.exists() and not path.is_file():
+            raise UsageError(f"--out {args.out!r}: {path} is not a regular file; expected a .parquet file name "
+                             "(a sweep writes its .csv twin and a parts folder beside it)")  # fmt: skip
     worst_urdf = out.with_suffix(".worst.urdf") if any(p.link for p in spec.parameters) else None
     inputs = [spec.path, urdf, job_options.get("waypoints")]
     check_outputs({"--out": str(out), "--out (CSV)": str(csv), "--plot": args.plot,
@@ -220,7 +230,22 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         from ..sweep.engine import SweepRuntimeError
 
         raise SweepRuntimeError(f"{table.num_rows} of {len(samples)} samples came back; run again with --resume")
-    from ..sweep.summary import format_summary, plot_sweep, summarize
+    from ..atomic import OutputError
+
+    try:
+        summary = _finish(args, spec, options, job, table, urdf_text, out, csv, worst_urdf)
+    except OutputError as exc:  # a full disk at the end: every sample is in the parts, which --resume joins
+        raise OutputError(exc.path, f"{exc.reason}; all {len(samples)} samples are kept in {store.folder}: make room "
+                          "and run the same command with --resume to write the results") from None  # fmt: skip
+    store.remove()
+    print(json.dumps(summary, indent=2) if args.json else format_summary(summary, f"{out} and {csv}"))
+    return 0
+
+
+def _finish(args, spec, options, job, table, urdf_text: str, out: Path, csv: Path, worst_urdf: Path | None) -> dict:
+    """Summarize the rows and write the outputs (the worst sample's URDF, the plot, the table last); the summary."""
+    from ..sweep.results import write_results
+    from ..sweep.summary import plot_sweep, summarize
 
     def rerun(params: dict[str, Any]) -> str:
         return _rerun(spec, options, params, worst_urdf)
@@ -239,10 +264,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     with at_once():  # the table last: a failure before it leaves the parts, which --resume joins
         write_results(table, out, csv)
-    store.remove()
-    summary = {"command": spec.command, "results": str(out), "csv": str(csv), **summary}
-    print(json.dumps(summary, indent=2) if args.json else format_summary(summary, f"{out} and {csv}"))
-    return 0
+    return {"command": spec.command, "results": str(out), "csv": str(csv), **summary}
 
 
 def _kept(store, samples: list, resumed: bool) -> str:

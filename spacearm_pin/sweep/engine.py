@@ -33,6 +33,8 @@ MAX_DEFAULT_CHUNK = 64
 CHECKED_PACKAGES = ("spacearm-pin", "pin", "example-robot-data", "scipy", "pyarrow")
 #: Seconds to wait for a scheduler to answer.
 CONNECT_TIMEOUT_S = 20.0
+#: Most local worker processes per core (``--workers``): more only slows the sweep down and can exhaust the memory.
+MAX_WORKERS_PER_CORE = 4
 
 Task = Callable[[Any, list], list]
 
@@ -52,6 +54,25 @@ class SweepRuntimeError(SpacearmRuntimeError):
 def cpu_count() -> int:
     """The cores this process may use."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def max_local_workers() -> int:
+    """The most worker processes a local cluster may have: :data:`MAX_WORKERS_PER_CORE` per core."""
+    return MAX_WORKERS_PER_CORE * cpu_count()
+
+
+def dask_setup(worker: Any) -> None:
+    """Dask's preload hook, run in every local worker process as it starts: it ignores SIGINT.
+
+    A Ctrl-C at the terminal goes to the whole process group; this process stops the cluster and
+    says what is kept, and the workers, which would each print a ``KeyboardInterrupt`` traceback,
+    are stopped by it.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def chunk_samples(items: Sequence[Any], workers: int, chunk: int | None = None) -> list[list[Any]]:
@@ -102,7 +123,7 @@ class DaskCluster:
             if self.scheduler is None:
                 self.cluster = LocalCluster(
                     n_workers=self.workers, threads_per_worker=1, processes=True, host=self.host,
-                    dashboard_address=None, silence_logs=logging.ERROR,
+                    dashboard_address=None, silence_logs=logging.ERROR, preload=[__name__],
                 )  # fmt: skip
                 self.client = Client(self.cluster)
             else:
@@ -115,6 +136,12 @@ class DaskCluster:
         except (OSError, TimeoutError) as exc:
             self.__exit__()
             raise SweepRuntimeError(f"cannot reach the Dask scheduler {self.scheduler or self.host}: {exc}") from None
+        except TypeError as exc:  # tls:// without Dask's TLS configuration (distributed.comm.tls)
+            self.__exit__()
+            raise SweepRuntimeError(
+                f"cannot reach the Dask scheduler {self.scheduler or self.host}: {exc} (tls:// needs the client's "
+                "certificates in Dask's configuration, distributed.comm.tls.ca-file and .client.cert/.key)"
+            ) from None
         except ValueError as exc:  # get_versions(check=True): mismatched packages
             self.__exit__()
             raise SweepRuntimeError(f"the Dask cluster's versions do not match this machine's: {exc}") from None

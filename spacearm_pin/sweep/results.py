@@ -6,16 +6,16 @@ written to a temporary and renamed (:func:`~spacearm_pin.atomic.write_atomic`, a
 inside the command's all-or-nothing block): an interrupted sweep (Ctrl-C, a killed process,
 a scheduler gone) keeps every finished chunk, and a part is whole or absent. ``--resume``
 reads the parts and computes only the samples no part holds. At the end the parts are joined,
-sorted by sample, written as ``RESULTS.parquet`` and ``RESULTS.csv``, and the parts folder
-(ours) is removed.
+sorted by sample, written as ``RESULTS.parquet`` and ``RESULTS.csv``, and what the sweep wrote in
+the parts folder is removed, then the folder if nothing else is in it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
-import shutil
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -27,6 +27,8 @@ from .commands import BOOLEAN
 DESCRIPTION = "sweep.json"
 #: What writes the part folders (a folder without it is not ours).
 GENERATOR = "spacearm sweep"
+#: The names of the finished chunks' parts.
+PART_GLOB = "chunk-*.parquet"
 
 
 class ResumeError(SpacearmError):
@@ -116,11 +118,13 @@ class PartStore:
                     "missing ones (or remove the folder to start again)",
                 )  # fmt: skip
             self.folder.mkdir()
-            with at_once():
-                write_text_atomic(
-                    self.folder / DESCRIPTION,
-                    json.dumps({"generator": GENERATOR, "fingerprint": self.key, "columns": self.columns}, indent=2),
-                )
+            description = {"generator": GENERATOR, "fingerprint": self.key, "columns": self.columns}
+            try:
+                with at_once():
+                    write_text_atomic(self.folder / DESCRIPTION, json.dumps(description, indent=2))
+            except BaseException:  # a full disk: the empty folder just made would block the next run
+                self.folder.rmdir()
+                raise
             return set()
         if description is None:
             raise ResumeError(
@@ -150,19 +154,44 @@ class PartStore:
         """Every part's rows, sorted by sample, one row per sample."""
         import pyarrow as pa
         import pyarrow.compute as pc
-        import pyarrow.parquet as pq
 
-        parts = [pq.read_table(p, schema=schema(self.columns)) for p in sorted(self.folder.glob("chunk-*.parquet"))]
+        parts = [self._read_part(p) for p in sorted(self.folder.glob(PART_GLOB))]
         table = pa.concat_tables(parts) if parts else schema(self.columns).empty_table()
         table = table.take(pc.sort_indices(table, [("sample", "ascending")]))
         samples = table.column("sample").to_pylist()
         keep = [i for i, s in enumerate(samples) if i == 0 or samples[i - 1] != s]  # a chunk run twice: once
         return table.take(keep) if len(keep) != len(samples) else table
 
+    def _read_part(self, part: Path):
+        """One part's rows; a part that is not one of ours (unreadable, other columns) is a :class:`ResumeError`."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        try:
+            table = pq.read_table(part, schema=schema(self.columns))
+        except (OSError, ValueError, pa.ArrowException) as exc:
+            reason = str(exc).splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ResumeError(part, f"is not a part of this sweep ({reason}); move it out of {self.folder.name} "
+                              "(its sample(s) are then computed again)") from None  # fmt: skip
+        if table.column_names != self.columns or table.column("sample").null_count:
+            raise ResumeError(part, f"is not a part of this sweep (its columns differ); move it out of "
+                              f"{self.folder.name} (its sample(s) are then computed again)")  # fmt: skip
+        return table
+
     def remove(self) -> None:
-        """Remove the part folder (ours: it has our description)."""
-        if self._description() is not None:
-            shutil.rmtree(self.folder)
+        """Remove what the sweep wrote in the part folder (ours: it has our description), then the folder if empty.
+
+        Only regular files named ``sweep.json`` and ``chunk-*.parquet`` go: anything else put there
+        (a file, a symbolic link), and a part folder that is a symbolic link, stay.
+        """
+        if self._description() is None:
+            return
+        for path in [*self.folder.glob(PART_GLOB), self.folder / DESCRIPTION]:
+            if not path.is_symlink() and path.is_file():  # a link put there is not ours
+                path.unlink()
+        if not self.folder.is_symlink():
+            with contextlib.suppress(OSError):  # not empty: a file of the user's is kept
+                self.folder.rmdir()
 
 
 def write_results(table, parquet: str | Path, csv: str | Path | None) -> None:
