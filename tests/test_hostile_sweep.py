@@ -284,3 +284,19 @@ def test_view_of_a_profile_with_some_base_columns_is_one_line_naming_them(tmp_pa
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert f"not {', '.join(dropped)}" in proc.stderr and "expected all of base_x" in proc.stderr, proc.stderr
     assert_unchanged(before, tmp_path)
+
+
+# --- relative paths in the spec: from the spec's folder ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("model", ["my_model.py:tau", "my_model.py"])
+def test_a_verify_model_file_is_taken_from_the_specs_folder(tmp_path, monkeypatch, model):
+    """``model = "my_model.py:tau"`` was looked for in the current folder ("file my_model.py not found")."""
+    folder = tmp_path / "study"
+    folder.mkdir()
+    (folder / "my_model.py").write_text("import numpy as np\n\n\ndef tau(q, dq, ddq):\n    return np.zeros(3)\n")
+    spec = folder / "v.toml"
+    spec.write_text(f'command = "verify"\n[options]\nmodel = "{model}"\nsamples = 5\n')
+    monkeypatch.chdir(tmp_path)
+    _, options, job, samples, _ = cli_sweep.prepare("study/v.toml")
+    assert job.options["model"] == str(folder / model) == options["model"] and len(samples) == 1

@@ -48,6 +48,10 @@ def _spec_options(spec) -> dict[str, Any]:
     for key, value in spec.options.items():
         if key in PATH_OPTIONS and isinstance(value, str) and value.strip() and not Path(value).is_absolute():
             value = str((spec.path.parent / value).resolve())
+        elif key == "model" and isinstance(value, str):  # verify's FILE.py or FILE.py:FUNCTION (not MODULE:FUNCTION)
+            file, colon, function = value.rpartition(":") if ".py:" in value else (value, "", "")
+            if file.endswith(".py") and not Path(file).is_absolute():
+                value = str((spec.path.parent / file).resolve()) + colon + function
         options[key] = value
     return options
 
