@@ -300,3 +300,22 @@ def test_a_verify_model_file_is_taken_from_the_specs_folder(tmp_path, monkeypatc
     monkeypatch.chdir(tmp_path)
     _, options, job, samples, _ = cli_sweep.prepare("study/v.toml")
     assert job.options["model"] == str(folder / model) == options["model"] and len(samples) == 1
+
+
+# --- --plot when every sample failed ----------------------------------------------------------------------------
+
+
+def test_the_plot_of_a_sweep_whose_every_sample_failed(tmp_path, capsys, in_process):
+    """Every sample an error row (a satellite mass out of range): the plot's log axis of no point was a
+    matplotlib traceback after all the work, and a legend of nothing a warning."""
+    body = '"satellite.mass" = {values = [1e300, 1e-300]}'
+    spec = _write(tmp_path, f'command = "torques"\n[options]\nwaypoints = "wp.csv"\nbase = "floating"\nrate = 20\n'
+                  f"[parameters]\n{body}\n")  # fmt: skip
+    out, png = tmp_path / "r.parquet", tmp_path / "r.png"
+    capsys.readouterr()
+    assert main(["sweep", str(spec), "--out", str(out), "--plot", str(png), "--json"]) == 0
+    assert capsys.readouterr().err == ""
+    rows = pq.read_table(out).to_pylist()
+    assert [r["error"] is not None for r in rows] == [True, True]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.csv", "r.parquet", "r.png", "spec.toml", "wp.csv"]

@@ -168,12 +168,14 @@ def plot_sweep(table, parameter_columns: Sequence[str], output_columns: Sequence
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
     flat = list(axes.ravel())
     for ax, name in zip(flat, names, strict=False):
+        drawn = False
         for column in groups[name]:
             x = _numbers(table.column(column).to_pylist())
             x = x[np.isfinite(x)]
             label = column if len(groups[name]) > 1 else None
             if not x.size:
                 continue
+            drawn = True
             if np.ptp(x) <= 1e-9 * max(1e-300, float(np.max(np.abs(x)))):  # all equal: a line at the value
                 ax.axvline(float(x[0]), lw=2, label=label, color=None if label else "#4477aa")
             else:
@@ -183,7 +185,9 @@ def plot_sweep(table, parameter_columns: Sequence[str], output_columns: Sequence
             ax.axvline(0.0, color="#cc3311", lw=1.2, ls="--")
         ax.set_title(name, fontsize=9)
         ax.set_ylabel("samples")
-        if len(groups[name]) > 1:
+        if not drawn:  # every sample failed: the rows have errors, no value
+            ax.text(0.5, 0.5, "no value (every sample failed)", ha="center", va="center", transform=ax.transAxes)
+        elif len(groups[name]) > 1:
             ax.legend(fontsize=7)
     smallest = np.nanmin(
         np.vstack([np.where(np.isfinite(m := _numbers(table.column(c).to_pylist())), m, np.inf) for c in margins])
@@ -196,7 +200,9 @@ def plot_sweep(table, parameter_columns: Sequence[str], output_columns: Sequence
         ax.axhline(0.0, color="#cc3311", lw=1.2, ls="--")
         ax.set_xlabel(parameter)
         ax.set_ylabel("smallest margin (1 - value / limit)")
-        if np.all(p[np.isfinite(p)] > 0) and np.nanmax(p) > 20 * np.nanmin(p):
+        if not shown.any():  # a log axis of no point cannot be drawn
+            ax.text(0.5, 0.75, "no margin (every sample failed)", ha="center", va="center", transform=ax.transAxes)
+        elif np.all(p[np.isfinite(p)] > 0) and np.nanmax(p) > 20 * np.nanmin(p):
             ax.set_xscale("log")
         ax.set_title(f"smallest margin against {parameter}", fontsize=9)
     for ax in flat[panels:]:
