@@ -303,7 +303,7 @@ def test_bad_specs_are_one_line_naming_the_key(tmp_path, capsys, body, key):
         ('command = "torques"\nseeds = 3\n[options]\nwaypoints = "wp.csv"\n', "seeds: unknown key"),
         ('command = "fly"\n', "command: 'fly'"),
         ('command = "torques"\n[options]\nwaypoints = "wp.csv"\nout = "x.csv"\n', "options.out: a sweep writes"),
-        ('command = "torques"\n[options]\nwaypoints = "wp.csv"\nbase = "floting"\n', "options: spacearm torques:"),
+        ('command = "torques"\n[options]\nwaypoints = "wp.csv"\nbase = "floting"\n', "options: torques:"),
     ],
 )
 def test_bad_spec_keys(tmp_path, capsys, text, key):
