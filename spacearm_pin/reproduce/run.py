@@ -207,7 +207,8 @@ def _sim_claims(claims: list[Claim], robot, folder: Path, kept: dict | None = No
             key = f"tau{k + 1}_{pose_name}"
             fig = f"fig{k + 2}_{pose_name}_pose.png"
             plot_joint_motion(
-                res.t, res.q, res.qd, folder / fig, f"sec. 2.1.{k + 1}: tau{k + 1} = {torque:g} N m, q0 = {q0.tolist()}"
+                res.t, res.q, res.qd, folder / fig,
+                f"sec. 2.1.{k + 1}: tau{k + 1} = {torque:g} N m, q0 = {q0.tolist()}", joint_names=robot.joint_names,
             )
             dq = res.q[-1] - res.q[0]
             series[key] = {
@@ -330,7 +331,8 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path, motions: list[dict[
         tau_paper = paper_inverse_dynamics(params, traj.q, traj.qd, traj.qdd)
         fig = f"fig5_{kind}.png"
         plot_joint_motion(
-            t, traj.q, traj.qd, folder / fig, f"sec. 2.2 ({kind}): target {INVERSE_TARGET.tolist()} m", tau
+            t, traj.q, traj.qd, folder / fig, f"sec. 2.2 ({kind}): target {INVERSE_TARGET.tolist()} m", tau,
+            joint_names=robot.joint_names,
         )
         figures.append(fig)
         results, sims = {}, {}
