@@ -21,7 +21,8 @@ def add_derive_parser(sub: argparse._SubParsersAction) -> None:
         help="tau = M(q) qdd + C(q, qd) qd + g(q) of a small robot in closed form (SymPy), checked against Pinocchio",
         description="Symbolic in the robot's own parameters (the paper's m1..m3, l1..l3, l1c..l3c, I1xx..I3zz for the "
         "arm; m_<link>, c_<link>_x, I_<link>_xx, p_<joint>_x otherwise), grouped by joint acceleration, rate product "
-        "and gravity. Formats: text, latex (one align environment), python (tau(q, qd, qdd) for verify --model), "
+        "and gravity. With --base floating: the reduced model tau = H*(q) qdd + c*(q, qd) of the arm on its free "
+        "satellite (up to 3 joints; also in the satellite's m0, c0x.., I0xx..). Formats: text, latex (one align environment), python (tau(q, qd, qdd) for verify --model), "
         "matlab (an Octave/MATLAB function file), sympy (pickle-free SymPy source).",
     )
     add_urdf_options(derive)
@@ -43,6 +44,7 @@ def cmd_derive(args: argparse.Namespace) -> int:
     from .. import progress
     from ..atomic import write_text_atomic
     from ..symbolic.derive import MAX_DERIVE_DOF, DeriveLimitError, derive, estimated_seconds
+    from ..symbolic.floating import MAX_FLOATING_DOF, FloatingLimitError
 
     check_outputs({"--out": args.out}, inputs=[args.urdf])
     fmt = args.format or _SUFFIX_FORMATS.get(Path(args.out).suffix.lower(), "text") if args.out else args.format
@@ -53,19 +55,21 @@ def cmd_derive(args: argparse.Namespace) -> int:
         if not name.isidentifier():
             raise UsageError(f"--out {args.out!r}: a MATLAB function file's name must be an identifier (tau_arm.m)")
     floating = floating_robot(args)
-    if floating is not None:
-        raise UsageError(
-            "--base floating: derive does not build the reduced free-floating model yet (only --base fixed)"
-        )
-    robot = motion_robot(args)
-    n = robot.model.nv
+    robot = motion_robot(args) if floating is None else floating
+    n = robot.model.nv if floating is None else floating.n
+    if floating is not None and n > MAX_FLOATING_DOF:
+        raise FloatingLimitError(n)
     if n > MAX_DERIVE_DOF:
         raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
     if args.joint is not None and not 1 <= args.joint <= n:
         raise UsageError(f"--joint {args.joint}: expected a joint from 1 to {n}")
     progress.configure(True)
-    progress.stage(f"deriving {n} joints with SymPy and checking them against Pinocchio")
-    dynamics = derive(robot, gravity=gravity_option(args), numbers=args.numbers)
+    if floating is None:
+        progress.stage(f"deriving {n} joints with SymPy and checking them against Pinocchio")
+        dynamics = derive(robot, gravity=gravity_option(args), numbers=args.numbers)
+    else:
+        progress.stage(f"deriving the reduced model of {n} joints on the free satellite and checking it")
+        dynamics = derive(floating, base="floating", numbers=args.numbers)
     from ..symbolic.codegen import render
 
     text = render(dynamics, fmt, args.joint, name)

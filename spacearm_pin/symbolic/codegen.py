@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 
 import sympy as sp
+from sympy.printing.repr import ReprPrinter
 
 from .derive import SymbolicDynamics
 
@@ -42,12 +43,23 @@ def _joints(dyn: SymbolicDynamics, joint: int | None) -> list[int]:
 
 def _header(dyn: SymbolicDynamics, comment: str) -> list[str]:
     g = dyn.gravity_vector
-    lines = [
-        f"{comment} spacearm derive: {dyn.robot_name}, {dyn.n} joints ({', '.join(dyn.joint_names)}), base {dyn.base}, "
-        f"gravity ({g[0]:g}, {g[1]:g}, {g[2]:g}) m/s^2 in the base frame",
-        f"{comment} tau = M(q) qdd + C(q, qd) qd + g(q) [N m or N]; q [rad or m] in Pinocchio's joint order; "
-        "checked against Pinocchio (RNEA) on seeded states",
-    ]
+    if dyn.base == "floating":
+        lines = [
+            f"{comment} spacearm derive: {dyn.robot_name}, {dyn.n} joints ({', '.join(dyn.joint_names)}), base floating "
+            "(a free satellite: zero momentum, no external wrench, zero gravity)",
+            f"{comment} tau = H*(q) qdd + c*(q, qd) [N m or N], the reduced model; q [rad or m] in Pinocchio's joint "
+            "order; checked against the reduced inverse dynamics (Pinocchio CRBA + RNEA) on seeded states",
+            f"{comment} written in named intermediates (Mtot: system mass; s: its first moment about base_link's "
+            "origin; Pj = ds/dqj; LOj, Lj: angular momentum per unit qdj about base_link's origin and the system CoM; "
+            "Isys_, Icom_: system inertia about them; K = Icom^-1; _qk: d/dqk)",
+        ]
+    else:
+        lines = [
+            f"{comment} spacearm derive: {dyn.robot_name}, {dyn.n} joints ({', '.join(dyn.joint_names)}), base "
+            f"{dyn.base}, gravity ({g[0]:g}, {g[1]:g}, {g[2]:g}) m/s^2 in the base frame",
+            f"{comment} tau = M(q) qdd + C(q, qd) qd + g(q) [N m or N]; q [rad or m] in Pinocchio's joint order; "
+            "checked against Pinocchio (RNEA) on seeded states",
+        ]
     if dyn.symbols:
         values = ", ".join(f"{name} = {value!r}" for name, value in dyn.values.items())
         lines.append(f"{comment} parameters [SI] (URDF values): {values}")
@@ -72,6 +84,9 @@ def to_text(dyn: SymbolicDynamics, joint: int | None = None) -> str:
             lead = f"{tau}{i + 1} = " if k == 0 else " " * (len(str(i + 1)) + 2) + "+ "
             label = "" if mono != 1 else "   (gravity)"
             lines.append(f"{lead}({coefficient}){mono_text}{label}")
+    if dyn.definitions:
+        lines += ["", "where"]
+        lines += [f"  {symbol} = {sp.sstr(expr.xreplace(names))}" for symbol, expr in dyn.definitions]
     return "\n".join(lines) + "\n"
 
 
@@ -84,7 +99,23 @@ def _latex_names(dyn: SymbolicDynamics) -> dict[sp.Symbol, str]:
         out[dyn.qdd[i]] = rf"\ddot{{{letter}}}_{{{i + 1}}}"
     for name, symbol in dyn.symbols.items():
         out[symbol] = latex_parameter(name)
+    for symbol, _ in dyn.definitions:
+        out[symbol] = latex_intermediate(symbol.name)
     return out
+
+
+def latex_intermediate(name: str) -> str:
+    r"""LaTeX of a floating-base intermediate: ``P1x`` -> ``P_{1x}``, ``Icom_xy_q2`` (d/dq2) -> ``\partial_{q_{2}} I^{C}_{xy}``."""
+    head, _, derivative = name.partition("_q")
+    match = re.fullmatch(r"(Isys|Icom|K|P|LO|L|s|Mtot|detIcom)(\d*)_?([xyz]*)", head)
+    if match is None:
+        body = rf"\mathrm{{{head}}}"
+    else:
+        kind, index, axes = match.groups()
+        symbol = {"Isys": "I^{O}", "Icom": "I^{C}", "LO": "L^{O}", "Mtot": "M", "detIcom": r"\det I^{C}"}.get(kind, kind)
+        sub = index + axes
+        body = f"{symbol}_{{{sub}}}" if sub else symbol
+    return rf"\partial_{{q_{{{derivative}}}}} {body}" if derivative else body
 
 
 def latex_parameter(name: str) -> str:
@@ -113,14 +144,38 @@ def to_latex(dyn: SymbolicDynamics, joint: int | None = None) -> str:
             parts.append(rf"\left({coefficient}\right){mono_tex}")
         body = (r" \nonumber \\" + "\n  &\\quad + ").join(parts) if parts else "0"
         rows.append(rf"  \tau_{{{i + 1}}} &= {body}")
+    if dyn.definitions:
+        rows.append(r"  &\text{where}")
+        for symbol, expr in dyn.definitions:
+            rows.append(f"  {names[symbol]} &= {sp.latex(expr, symbol_names=names)}")
     lines.append(" \\\\\n".join(rows))
     lines.append(r"\end{align}")
     return "\n".join(lines) + "\n"
 
 
 def _cse(dyn: SymbolicDynamics, joint: int | None) -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:
+    """Assignments in order (common subexpressions and the named intermediates) and the torques in them."""
     exprs = [dyn.tau[i] for i in _joints(dyn, joint)]
-    return sp.cse(exprs, symbols=sp.numbered_symbols("x_"), optimizations="basic")
+    if not dyn.definitions:
+        return sp.cse(exprs, symbols=sp.numbered_symbols("x_"), optimizations="basic")
+    defined = [expr for _, expr in dyn.definitions]
+    replacements, reduced = sp.cse([*defined, *exprs], symbols=sp.numbered_symbols("x_"), optimizations="basic")
+    # each assignment as soon as what it uses is assigned (the intermediates depend on one another)
+    pending = list(replacements) + [(symbol, reduced[k]) for k, (symbol, _) in enumerate(dyn.definitions)]
+    known = {*dyn.q, *dyn.qd, *dyn.qdd, *dyn.symbols.values()}
+    ordered: list[tuple[sp.Symbol, sp.Expr]] = []
+    while pending:
+        rest = []
+        for symbol, expr in pending:
+            if expr.free_symbols <= known:
+                ordered.append((symbol, expr))
+                known.add(symbol)
+            else:
+                rest.append((symbol, expr))
+        if len(rest) == len(pending):
+            raise ValueError("circular intermediates")
+        pending = rest
+    return ordered, list(reduced[len(defined) :])
 
 
 def to_python(dyn: SymbolicDynamics, joint: int | None = None) -> str:
@@ -194,13 +249,28 @@ def to_sympy(dyn: SymbolicDynamics, joint: int | None = None) -> str:
         + "}"
     )
     rows = _joints(dyn, joint)
+    srepr = _NamedRepr({symbol for symbol, _ in dyn.definitions}).doprint
+    if dyn.definitions:
+        lines.append("# the named intermediates (see the header), each from the ones above")
+        lines += [f"{symbol.name} = {srepr(expr)}" for symbol, expr in dyn.definitions]
     lines.append("tau = Matrix([")
-    lines += [f"    {sp.srepr(dyn.tau[i])}," for i in rows]
+    lines += [f"    {srepr(dyn.tau[i])}," for i in rows]
     lines.append("])")
     lines.append("M = Matrix([")
-    lines += ["    [" + ", ".join(sp.srepr(dyn.M[i, j]) for j in range(dyn.n)) + "]," for i in rows]
+    lines += ["    [" + ", ".join(srepr(dyn.M[i, j]) for j in range(dyn.n)) + "]," for i in rows]
     lines.append("])")
     return "\n".join(lines) + "\n"
+
+
+class _NamedRepr(ReprPrinter):
+    """``srepr`` with the named intermediates printed as their Python variable names."""
+
+    def __init__(self, named: set[sp.Symbol]):
+        super().__init__()
+        self.named = named
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802 (SymPy's printer method names)
+        return expr.name if expr in self.named else str(super()._print_Symbol(expr))
 
 
 def render(dyn: SymbolicDynamics, fmt: str, joint: int | None = None, name: str = "tau_model") -> str:

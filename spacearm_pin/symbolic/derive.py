@@ -95,7 +95,10 @@ class SymbolicDynamics:
         arm: True for the paper's arm (the paper's notation when printed).
         robot_name: the URDF's robot name.
         gravity_vector: gravity [m/s^2] in the root frame, shape (3,).
-        base: ``fixed`` or ``floating``.
+        base: ``fixed`` or ``floating`` (then M is H*(q), the velocity terms c*, gravity zero).
+        definitions: named intermediates ``(symbol, expression)`` in order, each in the parameters,
+            ``q`` and earlier symbols, which M and the velocity terms may use (the floating base's
+            momenta and inverse inertia, :mod:`.floating`); empty for a fixed base.
     """
 
     q: tuple[sp.Symbol, ...]
@@ -112,6 +115,7 @@ class SymbolicDynamics:
     gravity_vector: tuple[float, float, float] = (0.0, 0.0, 0.0)
     base: str = "fixed"
     values: dict[str, float] = field(default_factory=dict)
+    definitions: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
 
     @property
     def n(self) -> int:
@@ -138,6 +142,7 @@ class SymbolicDynamics:
             gravity=tuple(sp.expand(g.xreplace(subs)) for g in self.gravity),
             parameters={},
             symbols={},
+            definitions=tuple((symbol, sp.expand(expr.xreplace(subs))) for symbol, expr in self.definitions),
         )
 
 
@@ -158,42 +163,8 @@ def _columns(chain: Chain, element: MassElement, n: int) -> list[tuple[sp.Matrix
     return out
 
 
-def derive(
-    robot: object,
-    *,
-    base: str = "fixed",
-    gravity: tuple[float, float, float] | np.ndarray | None = None,
-    numbers: bool = False,
-    satellite: object | None = None,
-    check: bool = True,
-) -> SymbolicDynamics:
-    """Derive tau = M(q) qdd + C(q, qd) qd + g(q) of a robot, in its parameters' symbols.
-
-    Args:
-        robot: a loaded :class:`~spacearm_pin.model.robot.Robot` (its joint order is Pinocchio's).
-        base: ``fixed`` (the root link welded to the world); ``floating`` is not derived here yet.
-        gravity: gravity [m/s^2] in the root frame, shape (3,); ``None`` is zero (micro-gravity).
-        numbers: substitute the URDF's values before deriving (faster on large robots).
-        satellite: the satellite parameters for ``base="floating"``.
-        check: check against Pinocchio on seeded states (on by default; a mismatch is a bug).
-
-    Raises:
-        DeriveLimitError: more than :data:`MAX_DERIVE_DOF` moving joints.
-        DeriveBugError: the result disagrees with Pinocchio.
-    """
-    if base != "fixed":
-        raise SpacearmError(
-            f"derive: base {base!r}: only 'fixed' is derived (the floating reduction is not implemented)"
-        )
-    order = [str(name) for name in robot.joint_names]  # type: ignore[attr-defined]
-    n = len(order)
-    if n > MAX_DERIVE_DOF:
-        raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
-    params = read_urdf_params(robot.path)  # type: ignore[attr-defined]
-    table = parameter_table(params)  # symbolic even with numbers: SymPy's Floats multiply slower than symbols
-    q, qd, qdd = joint_symbols(n)
-    joints, elements = tree(params, order, table)
-    chain = Chain(joints, q)
+def mass_matrix(chain: Chain, elements: list[MassElement], n: int) -> sp.Matrix:
+    """The fixed-base mass matrix M(q) (n, n) in canonical form, from the body-frame Jacobian columns."""
     mass = sp.zeros(n, n)
     for element in elements:
         columns = _columns(chain, element, n)
@@ -210,6 +181,83 @@ def derive(
         for j in range(i, n):
             mass[i, j] = canonical(mass[i, j])
             mass[j, i] = mass[i, j]
+    return mass
+
+
+def _floating(robot, params, table, chain, elements, mass, joints, order, numbers, check, satellite) -> SymbolicDynamics:  # type: ignore[no-untyped-def]
+    """``derive --base floating``: H*(q) and c*(q, qd) (:mod:`.floating`), checked against the reduced dynamics."""
+    from .floating import check_against_reduced, reduced_terms
+    from .kinematics import tree
+    from .symbols import satellite_parameters
+
+    q, qd, qdd = joints
+    sat = robot.satellite if satellite is None else satellite
+    sat_values, m0, c0, inertia0 = satellite_parameters(sat)
+    _, base_elements = tree(params, order, table, base=True)
+    h_star, velocity, definitions = reduced_terms(chain, elements, base_elements, (m0, c0, inertia0), mass, q)
+    values = {**sat_values, **table.values}
+    own = sp.Matrix([m0, *c0, *inertia0]).free_symbols
+    symbols = {**{str(symbol): symbol for symbol in sorted(own, key=str)}, **table.symbols}
+    symbols = {name: symbols[name] for name in values}
+    n = len(q)
+    result = SymbolicDynamics(
+        q=q, qd=qd, qdd=qdd, M=h_star, velocity=velocity, gravity=tuple(sp.Integer(0) for _ in range(n)),
+        parameters=dict(values), symbols=symbols, joint_names=tuple(order), arm=table.arm,
+        robot_name=params.name, base="floating", values=dict(values), definitions=definitions,
+    )  # fmt: skip
+    if numbers:
+        result = _chopped(result.numeric())
+    if check:
+        check_against_reduced(result, robot, CHECK_STATES, CHECK_SEED, CHECK_RTOL, CHECK_ATOL)
+    return result
+
+
+def derive(
+    robot: object,
+    *,
+    base: str = "fixed",
+    gravity: tuple[float, float, float] | np.ndarray | None = None,
+    numbers: bool = False,
+    satellite: object | None = None,
+    check: bool = True,
+) -> SymbolicDynamics:
+    """Derive tau = M(q) qdd + C(q, qd) qd + g(q) of a robot, in its parameters' symbols.
+
+    Args:
+        robot: a loaded :class:`~spacearm_pin.model.robot.Robot` (its joint order is Pinocchio's).
+        base: ``fixed`` (the root link welded to the world) or ``floating`` (a
+            :class:`~spacearm_pin.model.floating.FloatingRobot` on its free satellite: H*(q), c*(q, qd)
+            of :mod:`.floating`, at most :data:`~.floating.MAX_FLOATING_DOF` joints).
+        gravity: gravity [m/s^2] in the root frame, shape (3,); ``None`` is zero (micro-gravity).
+        numbers: substitute the URDF's values before deriving (faster on large robots).
+        satellite: the satellite parameters for ``base="floating"`` (default ``robot.satellite``).
+        check: check against Pinocchio on seeded states (on by default; a mismatch is a bug).
+
+    Raises:
+        DeriveLimitError: more than :data:`MAX_DERIVE_DOF` moving joints.
+        FloatingLimitError: ``floating`` with more than :data:`~.floating.MAX_FLOATING_DOF` joints.
+        DeriveBugError: the result disagrees with Pinocchio (or, floating, with the reduced dynamics).
+    """
+    if base not in ("fixed", "floating"):
+        raise SpacearmError(f"derive: base {base!r}: expected 'fixed' or 'floating'")
+    order = [str(name) for name in robot.joint_names]  # type: ignore[attr-defined]
+    n = len(order)
+    if base == "floating":
+        from .floating import MAX_FLOATING_DOF, FloatingLimitError
+
+        if n > MAX_FLOATING_DOF:
+            raise FloatingLimitError(n)
+    if n > MAX_DERIVE_DOF:
+        raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
+    params = read_urdf_params(robot.path)  # type: ignore[attr-defined]
+    # symbolic even with numbers: SymPy's Floats multiply slower than symbols
+    table = parameter_table(params, floating_links=base == "floating")
+    q, qd, qdd = joint_symbols(n)
+    joints, elements = tree(params, order, table)
+    chain = Chain(joints, q)
+    mass = mass_matrix(chain, elements, n)
+    if base == "floating":
+        return _floating(robot, params, table, chain, elements, mass, (q, qd, qdd), order, numbers, check, satellite)
     velocity = _velocity_terms(mass, q)
     g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float).reshape(3)
     gvec = sp.Matrix([_exact_or_float(v) for v in g])
@@ -275,6 +323,7 @@ def _chopped(result: SymbolicDynamics) -> SymbolicDynamics:
         gravity=tuple(_chop(g) for g in result.gravity),
         parameters={},
         symbols={},
+        definitions=tuple((symbol, _chop(expr)) for symbol, expr in result.definitions),
     )
 
 
@@ -316,12 +365,20 @@ def lambdified(result: SymbolicDynamics):
     }
     exprs = [t.xreplace(subs) for t in result.tau]
     args = [*result.q, *result.qd, *result.qdd]
-    raw = sp.lambdify(args, exprs, modules="numpy", cse=True)
+    defined = [symbol for symbol, _ in result.definitions]
+    steps = [
+        sp.lambdify([*result.q, *defined[:k]], expr.xreplace(subs), modules="numpy")
+        for k, (_, expr) in enumerate(result.definitions)
+    ]
+    raw = sp.lambdify([*args, *defined], exprs, modules="numpy", cse=True)
     n = result.n
 
     def function(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         cols = [q[:, i] for i in range(n)] + [qd[:, i] for i in range(n)] + [qdd[:, i] for i in range(n)]
-        values = raw(*cols)
-        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), (q.shape[0],)) for v in values], axis=1)
+        values: list[np.ndarray] = []
+        for step in steps:  # the intermediates in order, each from q and the earlier ones
+            values.append(np.broadcast_to(np.asarray(step(*cols[:n], *values), dtype=float), (q.shape[0],)))
+        out = raw(*cols, *values)
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), (q.shape[0],)) for v in out], axis=1)
 
     return function

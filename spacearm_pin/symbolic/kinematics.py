@@ -70,16 +70,20 @@ def _exact_matrix(values: np.ndarray) -> sp.Matrix:
     return sp.Matrix(values.shape[0], cols, [_clean(float(v), EXACT_ATOL) for v in values.flat])
 
 
-def tree(params: UrdfParams, order: list[str], table: ParameterTable) -> tuple[list[Joint], list[MassElement]]:
+def tree(
+    params: UrdfParams, order: list[str], table: ParameterTable, *, base: bool = False
+) -> tuple[list[Joint], list[MassElement]]:
     """The moving joints in Pinocchio's order and the mass elements on them.
 
     Args:
         params: the URDF read by yourdfpy.
         order: moving joint names in Pinocchio's order.
         table: the parameter symbols.
+        base: return instead the elements fixed to the root (body -1, in the root frame) that
+            ``table`` names (``parameter_table(..., floating_links=True)``: they ride on a free satellite).
 
     Returns:
-        ``(joints, elements)``; the links fixed to the root (the base) carry no element.
+        ``(joints, elements)``; without ``base`` the links fixed to the root carry no element.
     """
     index = {name: i for i, name in enumerate(order)}
     # frame of each link relative to its body: (body index, rotation body<-link, translation in body)
@@ -110,7 +114,7 @@ def tree(params: UrdfParams, order: list[str], table: ParameterTable) -> tuple[l
     elements = []
     for name in table.mass:
         body, rot, pos = frames[name]
-        if body < 0:
+        if (body < 0) != base:
             continue
         elements.append(
             MassElement(
