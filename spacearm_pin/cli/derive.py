@@ -22,7 +22,8 @@ def add_derive_parser(sub: argparse._SubParsersAction) -> None:
         description="Symbolic in the robot's own parameters (the paper's m1..m3, l1..l3, l1c..l3c, I1xx..I3zz for the "
         "arm; m_<link>, c_<link>_x, I_<link>_xx, p_<joint>_x otherwise), grouped by joint acceleration, rate product "
         "and gravity. With --base floating: the reduced model tau = H*(q) qdd + c*(q, qd) of the arm on its free "
-        "satellite (up to 3 joints; also in the satellite's m0, c0x.., I0xx..). Formats: text, latex (one align environment), python (tau(q, qd, qdd) for verify --model), "
+        "satellite (up to 3 joints; also in the satellite's m0, c0x.., I0xx..). Formats: text, latex (one align "
+        "environment), python (tau(q, qd, qdd) for verify --model), "
         "matlab (an Octave/MATLAB function file), sympy (pickle-free SymPy source).",
     )
     add_urdf_options(derive)

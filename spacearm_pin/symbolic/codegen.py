@@ -45,8 +45,8 @@ def _header(dyn: SymbolicDynamics, comment: str) -> list[str]:
     g = dyn.gravity_vector
     if dyn.base == "floating":
         lines = [
-            f"{comment} spacearm derive: {dyn.robot_name}, {dyn.n} joints ({', '.join(dyn.joint_names)}), base floating "
-            "(a free satellite: zero momentum, no external wrench, zero gravity)",
+            f"{comment} spacearm derive: {dyn.robot_name}, {dyn.n} joints ({', '.join(dyn.joint_names)}), base "
+            "floating (a free satellite: zero momentum, no external wrench, zero gravity)",
             f"{comment} tau = H*(q) qdd + c*(q, qd) [N m or N], the reduced model; q [rad or m] in Pinocchio's joint "
             "order; checked against the reduced inverse dynamics (Pinocchio CRBA + RNEA) on seeded states",
             f"{comment} written in named intermediates (Mtot: system mass; s: its first moment about base_link's "
@@ -104,15 +104,22 @@ def _latex_names(dyn: SymbolicDynamics) -> dict[sp.Symbol, str]:
     return out
 
 
+#: LaTeX of the floating base's intermediates by kind (the others keep their letter: P, L, K, s).
+_LATEX_KINDS = {"Isys": "I^{O}", "Icom": "I^{C}", "LO": "L^{O}", "Mtot": "M", "detIcom": r"\det I^{C}"}
+
+
 def latex_intermediate(name: str) -> str:
-    r"""LaTeX of a floating-base intermediate: ``P1x`` -> ``P_{1x}``, ``Icom_xy_q2`` (d/dq2) -> ``\partial_{q_{2}} I^{C}_{xy}``."""
+    r"""LaTeX of a floating-base intermediate: ``P1x`` -> ``P_{1x}``, ``Icom_xy_q2`` -> ``\partial_{q_{2}} I^{C}_{xy}``.
+
+    A ``_qk`` suffix is the derivative in ``qk``.
+    """
     head, _, derivative = name.partition("_q")
     match = re.fullmatch(r"(Isys|Icom|K|P|LO|L|s|Mtot|detIcom)(\d*)_?([xyz]*)", head)
     if match is None:
         body = rf"\mathrm{{{head}}}"
     else:
         kind, index, axes = match.groups()
-        symbol = {"Isys": "I^{O}", "Icom": "I^{C}", "LO": "L^{O}", "Mtot": "M", "detIcom": r"\det I^{C}"}.get(kind, kind)
+        symbol = _LATEX_KINDS.get(kind, kind)
         sub = index + axes
         body = f"{symbol}_{{{sub}}}" if sub else symbol
     return rf"\partial_{{q_{{{derivative}}}}} {body}" if derivative else body
@@ -234,7 +241,10 @@ def to_matlab(dyn: SymbolicDynamics, joint: int | None = None, name: str = "tau_
 
 
 def to_sympy(dyn: SymbolicDynamics, joint: int | None = None) -> str:
-    """Pickle-free Python source that rebuilds the expressions (``srepr``): ``tau``, ``M``, ``PARAMETERS``."""
+    """Pickle-free Python source that rebuilds the expressions (``srepr``): ``tau``, ``M``, ``PARAMETERS``.
+
+    With a floating base also ``DEFINITIONS``, the named intermediates ``tau`` and ``M`` are written in.
+    """
     lines = [
         '"""' + "\n".join(h.lstrip("# ") for h in _header(dyn, "#")) + '\n"""',
         "",
@@ -251,8 +261,15 @@ def to_sympy(dyn: SymbolicDynamics, joint: int | None = None) -> str:
     rows = _joints(dyn, joint)
     srepr = _NamedRepr({symbol for symbol, _ in dyn.definitions}).doprint
     if dyn.definitions:
-        lines.append("# the named intermediates (see the header), each from the ones above")
-        lines += [f"{symbol.name} = {srepr(expr)}" for symbol, expr in dyn.definitions]
+        # tau and M in the named intermediates: substituted, the shared subexpressions would make
+        # one tree SymPy walks for minutes (free_symbols, cse on the arm: about a minute each)
+        lines.append("# the named intermediates (see the header): tau and M are written in them; DEFINITIONS holds")
+        lines.append("# (symbol, expression) in order, each in the parameters, q and the intermediates above it:")
+        lines.append("# substitute them from the last to the first to write tau in the parameters alone")
+        lines += [f"{symbol.name} = {sp.srepr(symbol)}" for symbol, _ in dyn.definitions]
+        lines.append("DEFINITIONS = [")
+        lines += [f"    ({symbol.name}, {srepr(expr)})," for symbol, expr in dyn.definitions]
+        lines.append("]")
     lines.append("tau = Matrix([")
     lines += [f"    {srepr(dyn.tau[i])}," for i in rows]
     lines.append("])")
@@ -269,7 +286,7 @@ class _NamedRepr(ReprPrinter):
         super().__init__()
         self.named = named
 
-    def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802 (SymPy's printer method names)
+    def _print_Symbol(self, expr: sp.Symbol) -> str:
         return expr.name if expr in self.named else str(super()._print_Symbol(expr))
 
 

@@ -184,7 +184,9 @@ def mass_matrix(chain: Chain, elements: list[MassElement], n: int) -> sp.Matrix:
     return mass
 
 
-def _floating(robot, params, table, chain, elements, mass, joints, order, numbers, check, satellite) -> SymbolicDynamics:  # type: ignore[no-untyped-def]
+def _floating(  # type: ignore[no-untyped-def]
+    robot, params, table, chain, elements, mass, joints, order, numbers, check, satellite
+) -> SymbolicDynamics:
     """``derive --base floating``: H*(q) and c*(q, qd) (:mod:`.floating`), checked against the reduced dynamics."""
     from .floating import check_against_reduced, reduced_terms
     from .kinematics import tree

@@ -153,7 +153,9 @@ def reduced_terms(
     l_vec = [d.vector(f"L{j + 1}", (lo[j] - s.cross(p[j]) * inv).applyfunc(sp.expand)) for j in range(n)]
     dl = {
         (j, k): d.vector(
-            f"L{j + 1}", (dlo[(j, k)] - (p[k].cross(p[j]) + s.cross(dp[(j, k)])) * inv).applyfunc(sp.expand), f"_q{k + 1}"
+            f"L{j + 1}",
+            (dlo[(j, k)] - (p[k].cross(p[j]) + s.cross(dp[(j, k)])) * inv).applyfunc(sp.expand),
+            f"_q{k + 1}",
         )
         for j in range(n)
         for k in range(n)
