@@ -412,13 +412,18 @@ def bench_sweep_scaling(samples: int = 200) -> list[str]:
     ]
 
 
-#: Targets [s] of ``spacearm derive`` (whole process): the arm symbolic, ur5 with --numbers.
-DERIVE_TARGETS = {"arm": 5.0, "ur5 --numbers": 60.0}
+#: Targets [s] of ``spacearm derive`` (whole process): the arm symbolic, ur5 with --numbers, the floating arm
+#: (the reduced H*, c* on its satellite, symbolic in the arm's and the satellite's parameters).
+DERIVE_TARGETS = {"arm": 5.0, "ur5 --numbers": 60.0, "floating arm": 60.0}
 
 
 def bench_derive() -> list[str]:
     """Whole-process ``spacearm derive`` (derivation, check against Pinocchio, output) against its targets."""
-    runs = {"arm": ["derive"], "ur5 --numbers": ["derive", "--robot", "ur5", "--numbers"]}
+    runs = {
+        "arm": ["derive"],
+        "ur5 --numbers": ["derive", "--robot", "ur5", "--numbers"],
+        "floating arm": ["derive", "--base", "floating"],
+    }
     lines = []
     for label, argv in runs.items():
         seconds = process_seconds(argv)
