@@ -166,7 +166,8 @@ def _cse(dyn: SymbolicDynamics, joint: int | None) -> tuple[list[tuple[sp.Symbol
     if not dyn.definitions:
         return sp.cse(exprs, symbols=sp.numbered_symbols("x_"), optimizations="basic")
     defined = [expr for _, expr in dyn.definitions]
-    replacements, reduced = sp.cse([*defined, *exprs], symbols=sp.numbered_symbols("x_"), optimizations="basic")
+    # no "basic" optimizations here: on the floating arm's intermediates they take 5 s, the plain cse 0.7 s
+    replacements, reduced = sp.cse([*defined, *exprs], symbols=sp.numbered_symbols("x_"))
     # each assignment as soon as what it uses is assigned (the intermediates depend on one another)
     pending = list(replacements) + [(symbol, reduced[k]) for k, (symbol, _) in enumerate(dyn.definitions)]
     known = {*dyn.q, *dyn.qd, *dyn.qdd, *dyn.symbols.values()}

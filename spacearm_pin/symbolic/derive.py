@@ -361,26 +361,28 @@ def check_against_pinocchio(result: SymbolicDynamics, robot: object) -> None:
 
 
 def lambdified(result: SymbolicDynamics):
-    """A numpy function ``tau(q, qd, qdd)`` on arrays (N, n) -> (N, n), parameters at their URDF values."""
+    """A numpy function ``tau(q, qd, qdd)`` on arrays (N, n) -> (N, n), parameters at their URDF values.
+
+    With named intermediates (a floating base) it is the ``python`` format's own function, so the
+    check before writing also checks that code.
+    """
     subs = {
         result.symbols[name]: sp.Float(value, 17) for name, value in result.values.items() if name in result.symbols
     }
+    if result.definitions:  # the intermediates in order: the generated python module itself, compiled once
+        from .codegen import to_python
+
+        namespace: dict[str, object] = {}
+        exec(compile(to_python(result), f"<derive {result.robot_name}>", "exec"), namespace)  # derive wrote it
+        return namespace["tau"]
     exprs = [t.xreplace(subs) for t in result.tau]
     args = [*result.q, *result.qd, *result.qdd]
-    defined = [symbol for symbol, _ in result.definitions]
-    steps = [
-        sp.lambdify([*result.q, *defined[:k]], expr.xreplace(subs), modules="numpy")
-        for k, (_, expr) in enumerate(result.definitions)
-    ]
-    raw = sp.lambdify([*args, *defined], exprs, modules="numpy", cse=True)
+    raw = sp.lambdify(args, exprs, modules="numpy", cse=True)
     n = result.n
 
     def function(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         cols = [q[:, i] for i in range(n)] + [qd[:, i] for i in range(n)] + [qdd[:, i] for i in range(n)]
-        values: list[np.ndarray] = []
-        for step in steps:  # the intermediates in order, each from q and the earlier ones
-            values.append(np.broadcast_to(np.asarray(step(*cols[:n], *values), dtype=float), (q.shape[0],)))
-        out = raw(*cols, *values)
-        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), (q.shape[0],)) for v in out], axis=1)
+        values = raw(*cols)
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), (q.shape[0],)) for v in values], axis=1)
 
     return function
