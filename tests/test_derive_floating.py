@@ -17,6 +17,7 @@ import pytest
 import sympy as sp
 
 from spacearm_pin.cli import main
+from spacearm_pin.exceptions import SpacearmError
 from spacearm_pin.model.floating import load_floating_robot
 from spacearm_pin.model.floating_inverse import ReducedInverseDynamics, reduced_inverse_dynamics
 from spacearm_pin.model.robot import load_robot
@@ -216,6 +217,17 @@ def test_formats_carry_the_intermediates(floating_arm, tmp_path):
         point[symbol] = float(expr.xreplace(point))
     got = np.array([float(t.xreplace(point)) for t in tau])
     assert np.allclose(got, function(q, qd, qdd)[0], rtol=1e-10, atol=1e-9)
+
+
+def test_one_joint_and_a_fixed_robot(floating_arm, tmp_path):
+    _, dyn, function = floating_arm
+    source = tmp_path / "joint2.py"
+    source.write_text(render(dyn, "python", joint=2))
+    q, qd, qdd = _states(3, count=5)
+    only = runpy.run_path(str(source))["tau"](q, qd, qdd)
+    assert only.shape == (5, 1) and np.allclose(only[:, 0], function(q, qd, qdd)[:, 1], rtol=1e-12, atol=1e-9)
+    with pytest.raises(SpacearmError, match="needs the robot on its satellite"):
+        derive(load_robot(with_visuals=False), base="floating")
 
 
 def test_cli_refuses_more_than_three_joints(capsys):

@@ -105,7 +105,7 @@ def _latex_names(dyn: SymbolicDynamics) -> dict[sp.Symbol, str]:
 
 
 #: LaTeX of the floating base's intermediates by kind (the others keep their letter: P, L, K, s).
-_LATEX_KINDS = {"Isys": "I^{O}", "Icom": "I^{C}", "LO": "L^{O}", "Mtot": "M", "detIcom": r"\det I^{C}"}
+_LATEX_KINDS = {"Isys": "I^{O}", "Icom": "I^{C}", "LO": "L^{O}", "Mtot": r"M_{\mathrm{tot}}", "detIcom": r"\det I^{C}"}
 
 
 def latex_intermediate(name: str) -> str:

@@ -249,6 +249,11 @@ def derive(
 
         if n > MAX_FLOATING_DOF:
             raise FloatingLimitError(n)
+        if not hasattr(robot, "satellite"):
+            raise SpacearmError(
+                "derive: base 'floating' needs the robot on its satellite "
+                f"(spacearm_pin.model.floating.load_floating_robot), got a {type(robot).__name__}"
+            )
     if n > MAX_DERIVE_DOF:
         raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
     params = read_urdf_params(robot.path)  # type: ignore[attr-defined]
