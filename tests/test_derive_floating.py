@@ -3,7 +3,8 @@
 References: the project's numeric reduced dynamics (Pinocchio's free-flyer CRBA and RNEA at zero
 momentum), Pinocchio's fixed-base CRBA (the limit of an infinitely heavy satellite), and a planar
 2R arm on a free satellite whose H* is written out here by hand (the Schur complement of its
-5x5 planar mass matrix, built with SymPy from the bodies' positions).
+5x5 planar mass matrix, built with SymPy from the bodies' positions), and its c* from the
+Christoffel symbols of that H* by central differences.
 """
 
 from __future__ import annotations
@@ -158,12 +159,21 @@ def test_planar_arm_on_a_satellite_against_a_hand_derivation(tmp_path):
         base_inertia=(5.0, 6.0, p["i0"]),
         base_com=(p["c0x"], p["c0y"], 0.0),
     )
-    dyn = derive(robot, base="floating")
+    function = lambdified(derive(robot, base="floating"))
     q = _states(2)[0]
     hand = _hand_planar_inertia(p, q)
-    mine = _inertia_of(lambdified(dyn), q)
+    mine = _inertia_of(function, q)
     assert np.max(np.abs(mine - hand)) <= 1e-10 * np.max(np.abs(hand))
     assert np.max(np.abs(np.diff(hand[:, 0, 0]))) > 1e-3  # H* depends on q (not a trivial case)
+    # c* from the hand H* (Christoffel symbols, central differences) against derive's tau(q, qd, 0)
+    step = 1e-5
+    qd = _states(2, seed=SEED + 1)[1]
+    slopes = [(_hand_planar_inertia(p, q + step * e) - _hand_planar_inertia(p, q - step * e)) / (2 * step)
+              for e in np.eye(2)]  # fmt: skip
+    dh = np.stack(slopes, axis=3)  # dh[s, i, j, k] = dH*_ij / dq_k
+    c_hand = np.einsum("sijk,sj,sk->si", dh, qd, qd) - 0.5 * np.einsum("sjki,sj,sk->si", dh, qd, qd)
+    c_mine = function(q, qd, np.zeros_like(q))
+    assert np.max(np.abs(c_mine - c_hand)) <= 1e-7 * np.max(np.abs(c_hand))
 
 
 def run(capsys, *argv):
