@@ -95,7 +95,10 @@ class SymbolicDynamics:
         arm: True for the paper's arm (the paper's notation when printed).
         robot_name: the URDF's robot name.
         gravity_vector: gravity [m/s^2] in the root frame, shape (3,).
-        base: ``fixed`` or ``floating``.
+        base: ``fixed`` or ``floating`` (then M is H*(q), the velocity terms c*, gravity zero).
+        definitions: named intermediates ``(symbol, expression)`` in order, each in the parameters,
+            ``q`` and earlier symbols, which M and the velocity terms may use (the floating base's
+            momenta and inverse inertia, :mod:`.floating`); empty for a fixed base.
     """
 
     q: tuple[sp.Symbol, ...]
@@ -112,6 +115,7 @@ class SymbolicDynamics:
     gravity_vector: tuple[float, float, float] = (0.0, 0.0, 0.0)
     base: str = "fixed"
     values: dict[str, float] = field(default_factory=dict)
+    definitions: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
 
     @property
     def n(self) -> int:
@@ -138,6 +142,7 @@ class SymbolicDynamics:
             gravity=tuple(sp.expand(g.xreplace(subs)) for g in self.gravity),
             parameters={},
             symbols={},
+            definitions=tuple((symbol, sp.expand(expr.xreplace(subs))) for symbol, expr in self.definitions),
         )
 
 
@@ -158,42 +163,8 @@ def _columns(chain: Chain, element: MassElement, n: int) -> list[tuple[sp.Matrix
     return out
 
 
-def derive(
-    robot: object,
-    *,
-    base: str = "fixed",
-    gravity: tuple[float, float, float] | np.ndarray | None = None,
-    numbers: bool = False,
-    satellite: object | None = None,
-    check: bool = True,
-) -> SymbolicDynamics:
-    """Derive tau = M(q) qdd + C(q, qd) qd + g(q) of a robot, in its parameters' symbols.
-
-    Args:
-        robot: a loaded :class:`~spacearm_pin.model.robot.Robot` (its joint order is Pinocchio's).
-        base: ``fixed`` (the root link welded to the world); ``floating`` is not derived here yet.
-        gravity: gravity [m/s^2] in the root frame, shape (3,); ``None`` is zero (micro-gravity).
-        numbers: substitute the URDF's values before deriving (faster on large robots).
-        satellite: the satellite parameters for ``base="floating"``.
-        check: check against Pinocchio on seeded states (on by default; a mismatch is a bug).
-
-    Raises:
-        DeriveLimitError: more than :data:`MAX_DERIVE_DOF` moving joints.
-        DeriveBugError: the result disagrees with Pinocchio.
-    """
-    if base != "fixed":
-        raise SpacearmError(
-            f"derive: base {base!r}: only 'fixed' is derived (the floating reduction is not implemented)"
-        )
-    order = [str(name) for name in robot.joint_names]  # type: ignore[attr-defined]
-    n = len(order)
-    if n > MAX_DERIVE_DOF:
-        raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
-    params = read_urdf_params(robot.path)  # type: ignore[attr-defined]
-    table = parameter_table(params)  # symbolic even with numbers: SymPy's Floats multiply slower than symbols
-    q, qd, qdd = joint_symbols(n)
-    joints, elements = tree(params, order, table)
-    chain = Chain(joints, q)
+def mass_matrix(chain: Chain, elements: list[MassElement], n: int) -> sp.Matrix:
+    """The fixed-base mass matrix M(q) (n, n) in canonical form, from the body-frame Jacobian columns."""
     mass = sp.zeros(n, n)
     for element in elements:
         columns = _columns(chain, element, n)
@@ -210,6 +181,90 @@ def derive(
         for j in range(i, n):
             mass[i, j] = canonical(mass[i, j])
             mass[j, i] = mass[i, j]
+    return mass
+
+
+def _floating(  # type: ignore[no-untyped-def]
+    robot, params, table, chain, elements, mass, joints, order, numbers, check, satellite
+) -> SymbolicDynamics:
+    """``derive --base floating``: H*(q) and c*(q, qd) (:mod:`.floating`), checked against the reduced dynamics."""
+    from .floating import check_against_reduced, reduced_terms
+    from .kinematics import tree
+    from .symbols import satellite_parameters
+
+    q, qd, qdd = joints
+    sat = robot.satellite if satellite is None else satellite
+    sat_values, m0, c0, inertia0 = satellite_parameters(sat)
+    _, base_elements = tree(params, order, table, base=True)
+    h_star, velocity, definitions = reduced_terms(chain, elements, base_elements, (m0, c0, inertia0), mass, q)
+    values = {**sat_values, **table.values}
+    own = sp.Matrix([m0, *c0, *inertia0]).free_symbols
+    symbols = {**{str(symbol): symbol for symbol in sorted(own, key=str)}, **table.symbols}
+    symbols = {name: symbols[name] for name in values}
+    n = len(q)
+    result = SymbolicDynamics(
+        q=q, qd=qd, qdd=qdd, M=h_star, velocity=velocity, gravity=tuple(sp.Integer(0) for _ in range(n)),
+        parameters=dict(values), symbols=symbols, joint_names=tuple(order), arm=table.arm,
+        robot_name=params.name, base="floating", values=dict(values), definitions=definitions,
+    )  # fmt: skip
+    if numbers:
+        result = _chopped(result.numeric())
+    if check:
+        check_against_reduced(result, robot, CHECK_STATES, CHECK_SEED, CHECK_RTOL, CHECK_ATOL)
+    return result
+
+
+def derive(
+    robot: object,
+    *,
+    base: str = "fixed",
+    gravity: tuple[float, float, float] | np.ndarray | None = None,
+    numbers: bool = False,
+    satellite: object | None = None,
+    check: bool = True,
+) -> SymbolicDynamics:
+    """Derive tau = M(q) qdd + C(q, qd) qd + g(q) of a robot, in its parameters' symbols.
+
+    Args:
+        robot: a loaded :class:`~spacearm_pin.model.robot.Robot` (its joint order is Pinocchio's).
+        base: ``fixed`` (the root link welded to the world) or ``floating`` (a
+            :class:`~spacearm_pin.model.floating.FloatingRobot` on its free satellite: H*(q), c*(q, qd)
+            of :mod:`.floating`, at most :data:`~.floating.MAX_FLOATING_DOF` joints).
+        gravity: gravity [m/s^2] in the root frame, shape (3,); ``None`` is zero (micro-gravity).
+        numbers: substitute the URDF's values before deriving (faster on large robots).
+        satellite: the satellite parameters for ``base="floating"`` (default ``robot.satellite``).
+        check: check against Pinocchio on seeded states (on by default; a mismatch is a bug).
+
+    Raises:
+        DeriveLimitError: more than :data:`MAX_DERIVE_DOF` moving joints.
+        FloatingLimitError: ``floating`` with more than :data:`~.floating.MAX_FLOATING_DOF` joints.
+        DeriveBugError: the result disagrees with Pinocchio (or, floating, with the reduced dynamics).
+    """
+    if base not in ("fixed", "floating"):
+        raise SpacearmError(f"derive: base {base!r}: expected 'fixed' or 'floating'")
+    order = [str(name) for name in robot.joint_names]  # type: ignore[attr-defined]
+    n = len(order)
+    if base == "floating":
+        from .floating import MAX_FLOATING_DOF, FloatingLimitError
+
+        if n > MAX_FLOATING_DOF:
+            raise FloatingLimitError(n)
+        if not hasattr(robot, "satellite"):
+            raise SpacearmError(
+                "derive: base 'floating' needs the robot on its satellite "
+                f"(spacearm_pin.model.floating.load_floating_robot), got a {type(robot).__name__}"
+            )
+    if n > MAX_DERIVE_DOF:
+        raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
+    params = read_urdf_params(robot.path)  # type: ignore[attr-defined]
+    # symbolic even with numbers: SymPy's Floats multiply slower than symbols
+    table = parameter_table(params, floating_links=base == "floating")
+    q, qd, qdd = joint_symbols(n)
+    joints, elements = tree(params, order, table)
+    chain = Chain(joints, q)
+    mass = mass_matrix(chain, elements, n)
+    if base == "floating":
+        return _floating(robot, params, table, chain, elements, mass, (q, qd, qdd), order, numbers, check, satellite)
     velocity = _velocity_terms(mass, q)
     g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float).reshape(3)
     gvec = sp.Matrix([_exact_or_float(v) for v in g])
@@ -275,6 +330,7 @@ def _chopped(result: SymbolicDynamics) -> SymbolicDynamics:
         gravity=tuple(_chop(g) for g in result.gravity),
         parameters={},
         symbols={},
+        definitions=tuple((symbol, _chop(expr)) for symbol, expr in result.definitions),
     )
 
 
@@ -310,10 +366,20 @@ def check_against_pinocchio(result: SymbolicDynamics, robot: object) -> None:
 
 
 def lambdified(result: SymbolicDynamics):
-    """A numpy function ``tau(q, qd, qdd)`` on arrays (N, n) -> (N, n), parameters at their URDF values."""
+    """A numpy function ``tau(q, qd, qdd)`` on arrays (N, n) -> (N, n), parameters at their URDF values.
+
+    With named intermediates (a floating base) it is the ``python`` format's own function, so the
+    check before writing also checks that code.
+    """
     subs = {
         result.symbols[name]: sp.Float(value, 17) for name, value in result.values.items() if name in result.symbols
     }
+    if result.definitions:  # the intermediates in order: the generated python module itself, compiled once
+        from .codegen import to_python
+
+        namespace: dict[str, object] = {}
+        exec(compile(to_python(result), f"<derive {result.robot_name}>", "exec"), namespace)  # derive wrote it
+        return namespace["tau"]
     exprs = [t.xreplace(subs) for t in result.tau]
     args = [*result.q, *result.qd, *result.qdd]
     raw = sp.lambdify(args, exprs, modules="numpy", cse=True)
