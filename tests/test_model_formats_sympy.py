@@ -181,6 +181,17 @@ def test_unknown_symbols_are_listed_with_the_names_expected(capsys, tmp_path):
     )
 
 
+def test_the_satellites_symbols_are_known_with_the_base_floating_only(capsys, tmp_path):
+    src = "import sympy as sp\nm0, qdd1 = sp.symbols('m0 qdd1')\nTAU = sp.Matrix([m0 * qdd1, 0, 0])\n"
+    (tmp_path / "sat.py").write_text(src)
+    spec = f"{tmp_path / 'sat.py'}:TAU"
+    _one_line(capsys, ["verify", "--model", spec], "unknown symbols m0")  # no satellite with the base fixed
+    code = main(["verify", "--model", spec, "--base", "floating", "--samples", "20", "--no-structure", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    # a wrong model of the floating arm (m0 = 2500 kg where H*11 is a few hundred kg m^2): a FAIL, not a refusal
+    assert code == 1 and data["pass"] is False and data["per_joint"][0]["inertial_max_abs"] > 100
+
+
 @pytest.mark.parametrize(
     ("body", "fragment"),
     [

@@ -126,7 +126,10 @@ def cmd_verify(args: argparse.Namespace) -> int:
             model = builtin_model(args.model, robot)
         else:
             symbols = getattr(args, "symbols", None)
-            model = model_from_spec(args.model, robot.model.nv, BUILTIN_MODELS, robot=robot, symbols=symbols)
+            satellite = floating.satellite if floating is not None else None
+            model = model_from_spec(
+                args.model, robot.model.nv, BUILTIN_MODELS, robot=robot, symbols=symbols, satellite=satellite
+            )
         reference = None
         if floating is not None:
             from ..verify.floating_reference import FloatingReference

@@ -296,6 +296,18 @@ def satellite_parameters(satellite: object) -> tuple[dict[str, float], sp.Expr, 
         ``(values, mass, com, inertia)``: name -> value [SI] (zeros absent), and the mass [kg],
         CoM (3, 1) [m] and inertia (3, 3) [kg m^2] as expressions in those symbols.
     """
+    new, mass, com, inertia = _satellite_built(satellite)
+    return dict(new.values), mass, com, inertia
+
+
+def satellite_symbols(satellite: object) -> tuple[dict[str, float], dict[str, sp.Symbol]]:
+    """The satellite's parameters by name: ``(values [SI], symbols)``, as :func:`satellite_parameters` makes them."""
+    new = _satellite_built(satellite)[0]
+    return dict(new.values), dict(new.symbols)
+
+
+def _satellite_built(satellite: object) -> tuple[_Builder, sp.Expr, sp.Matrix, sp.Matrix]:
+    """The builder holding the satellite's symbols, and its mass, CoM and inertia in them."""
     new = _Builder()
     sat: Any = satellite
     mass = new("m0", float(sat.mass))
@@ -304,7 +316,7 @@ def satellite_parameters(satellite: object) -> tuple[dict[str, float], sp.Expr, 
     tensor = np.asarray(sat.inertia, dtype=float)
     entries = {key: new(f"I0{key}", tensor[i, j]) for i, j, key in _INERTIA_KEYS}
     inertia = sp.Matrix(3, 3, [entries[_key(i, j)] for i in range(3) for j in range(3)])
-    return dict(new.values), mass, com, inertia
+    return new, mass, com, inertia
 
 
 def display_names(table: ParameterTable, n: int) -> dict[str, tuple[str, str]]:

@@ -31,13 +31,16 @@ class SymbolsOptionError(SpacearmError):
         super().__init__(f"--symbols applies to a LaTeX model (--model FILE.tex), not to --model {spec}")
 
 
-def model_in_user_format(spec: str, robot: Any, symbols: str | None = None) -> DynamicsModel | None:
+def model_in_user_format(
+    spec: str, robot: Any, symbols: str | None = None, satellite: Any = None
+) -> DynamicsModel | None:
     """The model for a SymPy, LaTeX or Octave ``--model``, or ``None`` when ``spec`` is none of them.
 
     Args:
         spec: the ``--model`` value.
         robot: the robot it is checked on (:class:`~spacearm_pin.model.robot.Robot`).
         symbols: the ``--symbols`` TOML map (LaTeX models only).
+        satellite: the free satellite's parameters (``--base floating``; ``None``: base fixed).
 
     Raises:
         SymbolsOptionError: ``symbols`` with a model that is not LaTeX.
@@ -48,7 +51,7 @@ def model_in_user_format(spec: str, robot: Any, symbols: str | None = None) -> D
     if lowered.endswith(".tex"):
         from .latex_model import latex_model
 
-        return latex_model(spec, robot, symbols)
+        return latex_model(spec, robot, symbols, satellite)
     if symbols is not None:
         raise SymbolsOptionError(spec)
     if lowered.endswith(".m"):
@@ -68,7 +71,7 @@ def model_in_user_format(spec: str, robot: Any, symbols: str | None = None) -> D
     if value is None:
         raise ModelSpecError(spec, f"{target} has no attribute {attr!r}")
     if is_sympy_object(value) or (callable(value) and takes_no_arguments(value)):
-        return sympy_model_from_spec(spec, value, robot)
+        return sympy_model_from_spec(spec, value, robot, satellite)
     if not callable(value):
         raise ModelSpecError(
             spec, f"{target}.{attr} is not callable (expected a function tau(q, qd, qdd), or a SymPy Matrix or list)"

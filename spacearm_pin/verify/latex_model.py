@@ -88,13 +88,14 @@ def _parse(path: str, eq: Equation) -> tuple[Any, list[str]]:
     return expr, names
 
 
-def latex_model(path: str, robot: Any, symbols: str | None = None) -> SymbolicModel:
+def latex_model(path: str, robot: Any, symbols: str | None = None, satellite: Any = None) -> SymbolicModel:
     """The model of ``--model eqs.tex [--symbols map.toml]``.
 
     Args:
         path: the ``.tex`` file.
         robot: the robot it is checked on (:class:`~spacearm_pin.model.robot.Robot`).
         symbols: a TOML symbol map (see :mod:`.latex_symbols`), or ``None`` for the defaults.
+        satellite: the free satellite's parameters (``--base floating``; ``None``: base fixed).
 
     Returns:
         A :class:`~.sympy_model.SymbolicModel` named ``path``.
@@ -104,7 +105,8 @@ def latex_model(path: str, robot: Any, symbols: str | None = None) -> SymbolicMo
         SymbolicModelError: a map value naming unknown symbols.
     """
     overrides = load_symbol_map(symbols) if symbols is not None else {}
-    return SymbolicModel(path, robot, latex_expressions(_read(path), path, robot, overrides, symbols))
+    expressions = latex_expressions(_read(path), path, robot, overrides, symbols)
+    return SymbolicModel(path, robot, expressions, satellite)
 
 
 def latex_expressions(

@@ -174,7 +174,13 @@ def model_from_module(spec: str, nv: int) -> DynamicsModel:
 
 
 def model_from_spec(
-    spec: str, nv: int, builtins: tuple[str, ...] = (), *, robot: Any = None, symbols: str | None = None
+    spec: str,
+    nv: int,
+    builtins: tuple[str, ...] = (),
+    *,
+    robot: Any = None,
+    symbols: str | None = None,
+    satellite: Any = None,
 ) -> DynamicsModel:
     """A :class:`DynamicsModel` for a user model named by ``spec`` (see the module docstring).
 
@@ -185,6 +191,8 @@ def model_from_spec(
         robot: the robot, needed by the SymPy, LaTeX and Octave formats (:mod:`.formats`; ``None``:
             Python models only).
         symbols: ``--symbols`` (LaTeX models).
+        satellite: the free satellite's parameters (``--base floating``), whose symbols (``m0``,
+            ``c0x``, ``I0xx``, ...) a SymPy or LaTeX model may use; ``None`` with the base fixed.
 
     Raises:
         ModelSpecError: names the problem; an unknown plain name lists the built-in models and
@@ -193,7 +201,7 @@ def model_from_spec(
     if robot is not None:
         from .formats import model_in_user_format
 
-        model = model_in_user_format(spec, robot, symbols)
+        model = model_in_user_format(spec, robot, symbols, satellite)
         if model is not None:
             return model
     sep = spec.rpartition(":")[1]

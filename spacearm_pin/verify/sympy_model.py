@@ -132,16 +132,22 @@ class SymbolicModel(DynamicsModel):
             undefined functions.
     """
 
-    def __init__(self, name: str, robot: Any, expressions: Any):
+    def __init__(self, name: str, robot: Any, expressions: Any, satellite: Any = None):
         import sympy as sp
 
-        from ..symbolic.symbols import canonical_joint_name, joint_symbols, parameter_table
+        from ..symbolic.symbols import canonical_joint_name, joint_symbols, parameter_table, satellite_symbols
 
         nv = int(robot.model.nv)
         items = _as_list(name, expressions, nv)
         table = parameter_table(robot)
         q, qd, qdd = joint_symbols(nv)
-        by_name = {str(s): s for s in (*q, *qd, *qdd)} | dict(table.symbols)
+        parameters = dict(table.symbols)
+        values = dict(table.values)
+        if satellite is not None:  # a free satellite: its m0, c0x, ..., I0xx, ... too (as derive names them)
+            satellite_values, satellite_symbols_ = satellite_symbols(satellite)
+            values |= satellite_values
+            parameters |= satellite_symbols_
+        by_name = {str(s): s for s in (*q, *qd, *qdd)} | parameters
         functions = sorted({str(f.func) for e in items for f in e.atoms(sp.core.function.AppliedUndef)})
         if functions:
             raise SymbolicModelError(
@@ -160,14 +166,14 @@ class SymbolicModel(DynamicsModel):
         if unknown:
             names = sorted(unknown)
             raise SymbolicModelError(
-                name, f"unknown symbols {_listed(names)}; expected {expected_names(nv, list(table.symbols))} "
+                name, f"unknown symbols {_listed(names)}; expected {expected_names(nv, list(parameters))} "
                 "(a parameter whose URDF value is 0 is not a symbol: write 0)", tuple(names)
             )  # fmt: skip
         self.sympy_tau: tuple[Any, ...] = tuple(e.xreplace(renames) for e in items)
         self.sympy_symbols = (q, qd, qdd)
-        self.sympy_parameters = dict(table.symbols)
-        self.parameter_values = dict(table.values)
-        numeric = [e.xreplace(table.substitutions()) for e in self.sympy_tau]
+        self.sympy_parameters = parameters
+        self.parameter_values = values
+        numeric = [e.xreplace({parameters[key]: value for key, value in values.items()}) for e in self.sympy_tau]
         try:
             fn = sp.lambdify([*q, *qd, *qdd], numeric, modules="numpy", cse=True)
         except Exception as exc:  # an expression numpy cannot evaluate
@@ -183,13 +189,14 @@ class SymbolicModel(DynamicsModel):
         return np.stack([np.broadcast_to(np.asarray(c, dtype=float), (n,)) for c in columns], axis=1)
 
 
-def sympy_model_from_spec(spec: str, value: Any, robot: Any) -> SymbolicModel:
+def sympy_model_from_spec(spec: str, value: Any, robot: Any, satellite: Any = None) -> SymbolicModel:
     """The model of ``--model file.py:NAME`` where ``NAME`` is SymPy (or a function of no arguments returning it).
 
     Args:
         spec: the ``--model`` value.
         value: the object ``NAME`` names.
         robot: the robot it is checked on.
+        satellite: the free satellite's parameters (``--base floating``; ``None``: base fixed).
 
     Raises:
         SymbolicModelError: see :class:`SymbolicModel`; also when the function raises or returns
@@ -206,4 +213,4 @@ def sympy_model_from_spec(spec: str, value: Any, robot: Any) -> SymbolicModel:
             raise SymbolicModelError(
                 spec, f"returned a {type(value).__name__}, expected a SymPy Matrix or a list of SymPy expressions"
             )
-    return SymbolicModel(spec, robot, value)
+    return SymbolicModel(spec, robot, value, satellite)
