@@ -167,6 +167,29 @@ no_structure = true
     assert summary["outputs"]["verdict"]["share_false"] == 0.0
 
 
+def test_contact_outputs_equal_the_normal_commands_contact_check(tmp_path, capsys, in_process):
+    # at rest in zero gravity nothing moves; under 9.81 m/s^2 the arm falls and link 2 meets the satellite
+    sim = _write(tmp_path, """
+command = "simulate"
+outputs = ["contact", "contact_depth", "final_q"]
+[options]
+torque = [0, 0, 0]
+duration = 1.5
+[parameters]
+gravity = {values = [[0, 0, 0], [0, 0, -9.81]]}
+""", "contact.toml")  # fmt: skip
+    out = tmp_path / "contact.parquet"
+    _json(capsys, ["sweep", str(sim), "--out", str(out), "--json"])
+    rows = _rows(out)
+    for r in rows:
+        g = f"{r['gravity_x']!r},{r['gravity_y']!r},{r['gravity_z']!r}"
+        ref = _json(capsys, ["simulate", "--torque", "0,0,0", "--duration", "1.5", "--gravity", g, "--json"])
+        first = ref["contacts"]["first_contact"]
+        assert r["contact"] is (first is not None)
+        assert r["contact_depth"] == (0.0 if first is None else first["depth_m"])
+    assert [r["contact"] for r in rows] == [False, True] and rows[1]["contact_depth"] > 0
+
+
 def test_seeded_draws_are_reproducible_and_physical(tmp_path):
     from spacearm_pin.sweep.draws import sample_values
     from spacearm_pin.sweep.links import inertia_problem, link_tensor
@@ -299,7 +322,11 @@ def test_bad_specs_are_one_line_naming_the_key(tmp_path, capsys, body, key):
             'command = "torques"\noutputs = ["peak_torque", "tork"]\n[options]\nwaypoints = "wp.csv"\n',
             "'tork' is not an",
         ),
-        ('command = "torques"\noutputs = ["contact"]\n[options]\nwaypoints = "wp.csv"\n', "no command reports contact"),
+        (
+            'command = "plan"\noutputs = ["contact"]\n[options]\nmethod = "smooth"\n'
+            "start = [2, 0.5, 1]\ngoal = [2, 0, 1]\n",
+            "'contact' is not an output of plan",
+        ),
         ('command = "torques"\nseeds = 3\n[options]\nwaypoints = "wp.csv"\n', "seeds: unknown key"),
         ('command = "fly"\n', "command: 'fly'"),
         ('command = "torques"\n[options]\nwaypoints = "wp.csv"\nout = "x.csv"\n', "options.out: a sweep writes"),

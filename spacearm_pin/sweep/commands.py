@@ -15,14 +15,14 @@ Outputs (columns; ``_jK`` one per joint, margins ``1 - value / limit``, negative
   table 1's +-50 mm), ``base_rotation`` [rad] (the satellite's largest rotation), ``within_limits``;
 * simulate: ``final_q`` (``final_q_jK``), ``base_rotation`` [rad], ``base_displacement`` [m],
   ``energy_error`` [J] (fixed base), ``limit_events`` (joint-range events);
+* torques and simulate: ``contact`` (the motion touches: the command's contact check along the
+  whole motion, :mod:`~spacearm_pin.motion.contacts`, with the spec's ``collision_pairs``) and
+  ``contact_depth`` [m] (the first contact's penetration, 0 without one); no value for a robot
+  whose URDF has no ``<collision>`` element;
 * plan: ``points``, ``miss`` (the plan's final error [m]), ``duration`` [s] (timed plans);
 * verify: ``verdict`` (passed), ``worst_error`` [N m] (largest ``|model - reference|`` of any
   joint), ``worst_joint``.
 
-``contact`` is a hook: a command whose summary reports contact (an entry ``"contact"``, being
-added to the motion commands by another issue) is listed in :data:`CONTACT_COMMANDS`, and the
-row then carries :func:`contact_figure` of its summary. No command reports it yet, so asking for
-it is refused with that explanation; no value is made up.
 """
 
 from __future__ import annotations
@@ -38,27 +38,20 @@ from typing import Any
 #: The outputs of each command (see the module docstring).
 OUTPUTS: dict[str, tuple[str, ...]] = {
     "torques": ("peak_torque", "torque_margin", "peak_power", "power_margin", "tip_speed", "tip_speed_margin",
-                "miss", "miss_margin", "base_rotation", "within_limits"),
-    "simulate": ("final_q", "base_rotation", "base_displacement", "energy_error", "limit_events"),
+                "miss", "miss_margin", "base_rotation", "within_limits", "contact", "contact_depth"),
+    "simulate": ("final_q", "base_rotation", "base_displacement", "energy_error", "limit_events", "contact",
+                 "contact_depth"),
     "plan": ("points", "miss", "duration"),
     "verify": ("verdict", "worst_error", "worst_joint"),
 }  # fmt: skip
 #: Outputs that are one column per joint.
 PER_JOINT = {"peak_torque": "peak_torque", "torque_margin": "torque_margin", "final_q": "final_q"}
 #: Outputs that are booleans (else numbers).
-BOOLEAN = ("within_limits", "verdict")
+BOOLEAN = ("within_limits", "verdict", "contact")
 #: Output name -> its column when it is not the name.
 COLUMN = {"tip_speed": "peak_tip_speed"}
-#: The contact hook: commands whose summary has a ``"contact"`` entry (none yet).
-CONTACT_COMMANDS: tuple[str, ...] = ()
 #: Columns every row has besides its parameters and outputs.
 META_COLUMNS = ("sample", "error", "warning")
-
-
-def contact_figure(summary: dict[str, Any]) -> float | None:
-    """The contact figure of a command's summary (the hook, see the module docstring)."""
-    value = summary.get("contact")
-    return None if value is None else float(value)
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,25 @@ def _margin(value: float | None, limit: float | None) -> float | None:
     return 1.0 - float(value) / float(limit)
 
 
+def _contact_sweep(job: SweepJob, robot: Any) -> Any:
+    """The contact check of the motion (as the command's), or ``None`` when not asked for or no geometry."""
+    if not {"contact", "contact_depth"} & set(job.outputs):
+        return None
+    from ..model.collision import load_collision_model
+    from ..motion.contacts import ContactSweep
+
+    collision = load_collision_model(robot.path, robot.model, pairs_file=job.options.get("collision_pairs"))
+    return None if collision is None else ContactSweep(collision)
+
+
+def _contact_outputs(sweep: Any) -> dict[str, Any]:
+    """``contact`` and ``contact_depth`` [m] of a fed contact sweep (no value without geometry)."""
+    if sweep is None:
+        return {"contact": None, "contact_depth": None}
+    first = sweep.report().first
+    return {"contact": first is not None, "contact_depth": 0.0 if first is None else float(first.depth_m)}
+
+
 def _torques(job: SweepJob, s: _Sample) -> dict[str, Any]:
     """``spacearm torques``: :func:`~spacearm_pin.motion.profiles.plan_profile`, every block, the summary."""
     from dataclasses import replace
@@ -49,8 +68,11 @@ def _torques(job: SweepJob, s: _Sample) -> dict[str, Any]:
         frame=o.get("frame"), path=o.get("path", "joint"), elbow=o.get("elbow"), floating=floating,
         track=o.get("track", "base"), table1=job.table1,
     )  # fmt: skip
-    for _ in plan.blocks():
-        pass
+    contacts = _contact_sweep(job, robot)
+    q_columns = [plan.columns.index(f"q{k + 1}") for k in range(robot.model.nv)]
+    for block in plan.blocks():
+        if contacts is not None:
+            contacts.feed(block[:, 0], block[:, q_columns])
     summary = {**plan.tracker.summary(), **plan.floating_summary()}
     out: dict[str, Any] = {}
     for k, (peak, limit) in enumerate(zip(summary["peak_torque_Nm"], summary["effort_limit_Nm"], strict=True)):
@@ -65,6 +87,7 @@ def _torques(job: SweepJob, s: _Sample) -> dict[str, Any]:
     out["miss_margin"] = _margin(miss, CAPTURE_TOLERANCE)
     out["base_rotation"] = summary.get("max_base_rotation_rad")
     out["within_limits"] = bool(summary["within_all_limits"])
+    out.update(_contact_outputs(contacts))
     return out
 
 
@@ -98,6 +121,7 @@ def _simulate(job: SweepJob, s: _Sample) -> dict[str, Any]:
         out["base_rotation"] = summary["max_base_rotation_rad"]
         out["base_displacement"] = summary["max_base_displacement_m"]
         q_final = motion.q[-1]
+        rows = (motion.t, motion.q)
     else:
         from ..motion.simulate import simulate
 
@@ -114,6 +138,11 @@ def _simulate(job: SweepJob, s: _Sample) -> dict[str, Any]:
         summary = result.summary(torque)
         out["energy_error"] = summary["energy"]["balance_error_J"]
         q_final = result.q[-1]
+        rows = (result.t, result.q)
+    contacts = _contact_sweep(job, robot)
+    if contacts is not None:
+        contacts.feed(*rows)
+    out.update(_contact_outputs(contacts))
     out.update({f"final_q_j{k + 1}": float(q) for k, q in enumerate(q_final)})
     out["limit_events"] = float(len(summary["events"]))
     return out

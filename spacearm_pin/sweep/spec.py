@@ -141,16 +141,11 @@ def read_spec(path: str | Path) -> SweepSpec:
         raise SweepSpecError(path, "parameters", f"{count} samples, more than MAX_SAMPLES = {MAX_SAMPLES}")
     outputs = data.get("outputs")
     if outputs is not None:
-        from .commands import CONTACT_COMMANDS, OUTPUTS
+        from .commands import OUTPUTS
 
         if not isinstance(outputs, list) or not outputs or not all(isinstance(o, str) for o in outputs):
             raise SweepSpecError(path, "outputs", "expected a list of output names")
         for name in outputs:
-            if name == "contact" and command not in CONTACT_COMMANDS:
-                raise SweepSpecError(
-                    path, "outputs", f"'contact': no command reports contact yet ({command} does not); the hook is "
-                    "spacearm_pin.sweep.commands.CONTACT_COMMANDS: leave it out",
-                )  # fmt: skip
             if name not in OUTPUTS[command]:
                 raise SweepSpecError(
                     path, "outputs", f"{name!r} is not an output of {command}; expected some of "
