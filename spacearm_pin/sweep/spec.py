@@ -35,8 +35,9 @@ __all__ = ["DRAWS", "GRIDS", "LINK_PARAMETERS", "PARAMETERS", "Parameter", "Para
 
 #: The commands a sweep can run.
 COMMANDS = ("torques", "simulate", "plan", "verify")
-#: Most samples of one sweep (grid points times draws).
-MAX_SAMPLES = 10_000_000
+#: Most samples of one sweep (grid points times draws): the samples are built in memory before any
+#: work (10^7 took over 30 s and gigabytes), and 10^6 floating profiles are weeks on one core.
+MAX_SAMPLES = 1_000_000
 #: Most samples per task (``chunk``).
 MAX_CHUNK = 100_000
 #: A normal draw of a positive quantity must have its mean this many standard deviations above
