@@ -29,7 +29,7 @@ import pinocchio as pin
 from ..exceptions import SpacearmError
 from ..model.floating import BASE_NV, FloatingRobot
 from ..model.floating_state import full_configuration
-from ..model.limits import CAPTURE_TOLERANCE, TIP_SPEED_LIMIT
+from ..model.limits import CAPTURE_TOLERANCE
 
 #: Segments of the path on which the attitude is integrated during the optimisation.
 PATH_SAMPLES = 96
@@ -39,28 +39,37 @@ CONTROL_POINTS = 6
 FINAL_WEIGHT = 0.5
 #: Peak of the quintic scaling's slope, ``max ds/dτ`` for ``s = 10τ³ - 15τ⁴ + 6τ⁵``.
 QUINTIC_PEAK = 1.875
+#: The found path is re-scored on this many times the optimiser's samples, with the CRBA.
+RESCORE_FACTOR = 4
+#: Clearance [m] the optimiser keeps between the checked pairs (the found path is swept after).
+CLEARANCE_MARGIN = 0.03
+#: Every how many samples the clearance is constrained.
+CLEARANCE_STRIDE = 2
+#: Robots of at most this many joints get their coupling tabulated (:class:`JointGrid`).
+GRID_JOINTS = 3
 #: Capture residual [m] at which SLSQP's equality counts as solved.
 CAPTURE_SOLVED_M = 1e-6
 
 
-def spline_path(q0: np.ndarray, qf: np.ndarray, interior: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The joint path and its derivative at ``s``.
+def joint_spline(q0: np.ndarray, qf: np.ndarray, interior: np.ndarray):
+    """The clamped cubic B-spline ``q(s)``, ``s ∈ [0, 1]`` (a ``scipy.interpolate.BSpline``, values (n,)).
 
     Args:
         q0: start joint positions [rad], shape (n,).
         qf: final joint positions [rad], shape (n,).
         interior: the interior control points [rad], shape (k, n).
-        s: path parameters in [0, 1], shape (S,).
-
-    Returns:
-        ``q(s)`` [rad], shape (S, n), and ``dq/ds`` [rad], shape (S, n).
     """
     from scipy.interpolate import BSpline
 
     points = np.vstack([q0, interior, qf])
     count, degree = len(points), 3
     knots = np.concatenate([np.zeros(degree), np.linspace(0.0, 1.0, count - degree + 1), np.ones(degree)])
-    spline = BSpline(knots, points, degree)
+    return BSpline(knots, points, degree)
+
+
+def spline_path(q0: np.ndarray, qf: np.ndarray, interior: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The joint path ``q(s)`` [rad] (S, n) and ``dq/ds`` [rad] (S, n) at path parameters ``s`` (S,)."""
+    spline = joint_spline(q0, qf, interior)
     return spline(s), spline.derivative()(s)
 
 
@@ -100,19 +109,73 @@ class PathAttitude:
         """The frame's origin [m], inertial frame, the satellite at ``rotation`` (3, 3) and the CoM fixed."""
         return self.com0 + rotation @ (self.local_frame(q) - self.local_com(q))
 
-    def rotations(self, q: np.ndarray) -> np.ndarray:
+    def rotations(self, q: np.ndarray, coupling=None) -> np.ndarray:
         """The satellite's attitudes (S, 3, 3) along the joint samples ``q`` (S, n), the first the identity.
 
         Each segment turns the satellite by ``exp([K(q_mid) Δq]×)`` (base_link axes, applied on
         the right), ``q_mid`` the segment's midpoint.
+
+        Args:
+            q: joint samples [rad], shape (S, n).
+            coupling: ``K`` at many configurations at once, ``f((M, n)) -> (M, 3, n)`` (a
+                :class:`JointGrid`); default Pinocchio's CRBA at each midpoint.
         """
         self.evaluations += 1
+        mid = 0.5 * (q[1:] + q[:-1])
+        k = coupling(mid) if coupling is not None else np.array([self.coupling(m) for m in mid])
+        turns = np.einsum("sij,sj->si", k, np.diff(q, axis=0))
         out = np.empty((len(q), 3, 3))
         out[0] = np.eye(3)
+        steps = exp3_many(turns)
         for i in range(1, len(q)):
-            mid = 0.5 * (q[i] + q[i - 1])
-            out[i] = out[i - 1] @ pin.exp3(self.coupling(mid) @ (q[i] - q[i - 1]))
+            out[i] = out[i - 1] @ steps[i - 1]
         return out
+
+
+def exp3_many(turns: np.ndarray) -> np.ndarray:
+    """Rotation matrices (S, 3, 3) of rotation vectors (S, 3) [rad] (Rodrigues)."""
+    angle = np.linalg.norm(turns, axis=1)
+    small = angle < 1e-8
+    safe = np.where(small, 1.0, angle)
+    a = np.where(small, 1.0 - angle**2 / 6.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5 - angle**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
+    x, y, z = turns.T
+    zero = np.zeros_like(x)
+    skew = np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2)
+    return np.eye(3) + a[:, None, None] * skew + b[:, None, None] * (skew @ skew)
+
+
+class JointGrid:
+    """A function of the joints tabulated over their ranges and interpolated (cubic B-splines, ``scipy.ndimage``).
+
+    For the optimiser's many evaluations (the coupling ``K``, the clearance); the path found is
+    re-scored with Pinocchio itself.
+
+    Args:
+        function: ``f(q (n,)) -> array`` of a fixed shape.
+        lower, upper: the joint ranges [rad], shape (n,), finite.
+        points: grid points per joint.
+    """
+
+    def __init__(self, function, lower: np.ndarray, upper: np.ndarray, points: int = 25):
+        from scipy.ndimage import spline_filter
+
+        n = len(lower)
+        self.lower, self.step = np.asarray(lower, float), (np.asarray(upper, float) - lower) / (points - 1)
+        axes = [np.linspace(lo, hi, points) for lo, hi in zip(lower, upper, strict=True)]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, n)
+        values = np.array([np.asarray(function(q), float) for q in grid])
+        self.shape = values.shape[1:]
+        table = values.reshape(*([points] * n), -1)
+        self.coefficients = [spline_filter(table[..., c], order=3, mode="nearest") for c in range(table.shape[-1])]
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        """The interpolated values at joint positions ``q`` (M, n), shape (M, *shape)."""
+        from scipy.ndimage import map_coordinates
+
+        where = ((q - self.lower) / self.step).T
+        values = [map_coordinates(c, where, order=3, mode="nearest", prefilter=False) for c in self.coefficients]
+        return np.stack(values, -1).reshape(len(q), *self.shape)
 
 
 def rotation_angles(rotations: np.ndarray) -> np.ndarray:
@@ -132,6 +195,8 @@ class MinRotationPath:
         final_rad: its rotation at the end [rad].
         miss_m: the frame's distance from the goal at the end [m], inertial frame.
         seeds: per seed tried, ``{"seed": name, "largest_deg", "final_deg", "miss_m"}``.
+        loops: the gait's number of loops (0: none).
+        gait: its amplitudes [rad], shape (2, n) (see :func:`gait_shapes`).
     """
 
     q0: np.ndarray
@@ -141,10 +206,20 @@ class MinRotationPath:
     final_rad: float
     miss_m: float
     seeds: list[dict[str, Any]] = field(default_factory=list)
+    loops: int = 0
+    gait: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     def joints(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``q(s)`` [rad] (S, n) and ``dq/ds`` [rad] (S, n) at path parameters ``s`` (S,)."""
-        return spline_path(self.q0, self.qf, self.interior, s)
+        q, dq = spline_path(self.q0, self.qf, self.interior, s)
+        if self.loops:
+            q = q + gait_shapes(self.loops, s) @ self.gait
+            dq = dq + gait_rates(self.loops, s) @ self.gait
+        return q, dq
+
+    def spline(self):
+        """The path as a ``scipy.interpolate.BSpline`` of ``s``."""
+        return joint_spline(self.q0, self.qf, self.interior)
 
     @property
     def captured(self) -> bool:
@@ -196,9 +271,11 @@ def min_rotation_path(
     *,
     frame: str | None = None,
     control_points: int = CONTROL_POINTS,
+    loops: int = 0,
     samples: int = PATH_SAMPLES,
     max_iterations: int = 150,
     seeds: list[str] | None = None,
+    collision=None,
 ) -> MinRotationPath:
     """The joint path to an inertial goal that turns the satellite least (see the module's docstring).
 
@@ -208,9 +285,14 @@ def min_rotation_path(
         q0: start joint positions [rad], shape (n,) (default zero).
         frame: the captured frame (default the robot's tool frame).
         control_points: interior B-spline control points per joint.
+        loops: with ``loops > 0``, a periodic gait is added to the spline: ``sin²(πs) (a sin(2π L s) +
+            b cos(2π L s))`` per joint (``L = loops``), ``a``, ``b`` optimised too.
         samples: segments of the attitude integration.
         max_iterations: SLSQP's iterations per seed.
         seeds: names of :func:`seed_shapes` to try (default all).
+        collision: the robot's :class:`~spacearm_pin.model.collision.CollisionModel`: the path
+            keeps every checked pair :data:`CLEARANCE_MARGIN` apart at every
+            :data:`CLEARANCE_STRIDE`-th sample (``None``: no collision constraint).
 
     Returns:
         The best :class:`MinRotationPath` (captured ones first, then the least largest rotation).
@@ -229,31 +311,57 @@ def min_rotation_path(
     qf_guess = fixed_base_ik(attitude, goal, q0)
     k = control_points
     cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+    gait_basis = gait_shapes(loops, s)
+    tabulate = n <= GRID_JOINTS and bool(np.all(np.isfinite(upper - lower)))
+    grid = JointGrid(attitude.coupling, lower, upper) if tabulate else None
+    clearance = None
+    if collision is not None:
 
-    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return x[:n], x[n : n + k * n].reshape(k, n)
+        def nearest(q: np.ndarray) -> float:
+            return float(np.min(collision.distances(q)))
+
+        clearance = JointGrid(nearest, lower, upper) if tabulate else (lambda q: np.array([nearest(x) for x in q]))
+
+    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return x[:n], x[n : n + k * n].reshape(k, n), x[n + k * n : -1].reshape(-1, n)
+
+    def joints(x: np.ndarray) -> np.ndarray:
+        qf, interior, gait = unpack(x)
+        return spline_path(q0, qf, interior, s)[0] + gait_basis @ gait
 
     def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         key = x[:-1].tobytes()
         if key not in cache:
             if len(cache) > 64:
                 cache.clear()
-            qf, interior = unpack(x)
-            q = spline_path(q0, qf, interior, s)[0]
-            rotations = attitude.rotations(q)
+            rotations = attitude.rotations(joints(x), grid)
             angles = rotation_angles(rotations[1:]) ** 2
-            cache[key] = (angles, attitude.inertial_frame(qf, rotations[-1]) - goal)
+            cache[key] = (angles, attitude.inertial_frame(x[:n], rotations[-1]) - goal)
         return cache[key]
 
-    bounds = [(lo, hi) for lo, hi in zip(lower, upper)] * (k + 1) + [(0.0, None)]
+    bounds = [(lo, hi) for lo, hi in zip(lower, upper, strict=True)] * (k + 1) + [(None, None)] * (len(gait_basis.T) * n)
+    bounds += [(0.0, None)]
     constraints = [
         {"type": "ineq", "fun": lambda x: x[-1] - evaluate(x)[0]},
         {"type": "eq", "fun": lambda x: evaluate(x)[1]},
     ]
+    if clearance is not None:
+        constraints.append(
+            {"type": "ineq", "fun": lambda x: clearance(joints(x)[1::CLEARANCE_STRIDE]) - CLEARANCE_MARGIN}
+        )
+    if loops:
+        constraints.append(
+            {
+                "type": "ineq",
+                "fun": lambda x: np.concatenate([(joints(x) - lower).ravel(), (upper - joints(x)).ravel()]),
+            }
+        )
     tried, best, best_key = [], None, None
     shapes = seed_shapes(q0, qf_guess, lower, upper, k)
-    for name in seeds if seeds is not None else list(shapes):
-        x0 = np.concatenate([qf_guess, shapes[name].ravel(), [0.0]])
+    gaits = gait_seeds(n, loops)
+    for name in seeds if seeds is not None else [f"{a}{', ' + b if b else ''}" for a in shapes for b in gaits]:
+        spline_name, _, gait_name = name.partition(", ")
+        x0 = np.concatenate([qf_guess, shapes[spline_name].ravel(), gaits[gait_name].ravel(), [0.0]])
         x0[-1] = float(np.max(evaluate(x0)[0]))
         solution = minimize(
             lambda x: x[-1] + FINAL_WEIGHT * evaluate(x)[0][-1], x0, method="SLSQP", bounds=bounds,
@@ -266,12 +374,52 @@ def min_rotation_path(
         tried.append({"seed": name, "largest_deg": np.degrees(largest), "final_deg": np.degrees(final), "miss_m": miss})
         key = (miss > CAPTURE_TOLERANCE, largest)
         if best_key is None or key < best_key:
-            qf, interior = unpack(x)
-            best, best_key = MinRotationPath(q0, qf.copy(), interior.copy(), largest, final, miss), key
+            qf, interior, gait = unpack(x)
+            best = MinRotationPath(q0, qf.copy(), interior.copy(), largest, final, miss, loops=loops, gait=gait.copy())
+            best_key = key
     if best is None or not best.captured:
         raise SpacearmError(
             f"no joint path found that captures the goal {goal.tolist()} m within {CAPTURE_TOLERANCE * 1e3:g} mm "
             f"(best miss {best.miss_m if best else float('nan'):.3g} m): is it within the arm's reach?"
         )
     best.seeds = tried
-    return best
+    return rescored(best, attitude, goal, RESCORE_FACTOR * samples)
+
+
+def rescored(path: MinRotationPath, attitude: PathAttitude, goal: np.ndarray, samples: int) -> MinRotationPath:
+    """The path with its largest and final rotation and its miss taken with Pinocchio's CRBA on a finer grid."""
+    rotations = attitude.rotations(path.joints(np.linspace(0.0, 1.0, samples + 1))[0])
+    angles = rotation_angles(rotations)
+    path.largest_rad, path.final_rad = float(np.max(angles)), float(angles[-1])
+    path.miss_m = float(np.linalg.norm(attitude.inertial_frame(path.qf, rotations[-1]) - goal))
+    return path
+
+
+def gait_shapes(loops: int, s: np.ndarray) -> np.ndarray:
+    """The gait's basis (S, 2) at ``s`` (S,): ``sin²(πs) sin(2πLs)``, ``sin²(πs) cos(2πLs)``; (S, 0) without loops."""
+    if not loops:
+        return np.zeros((len(s), 0))
+    window = np.sin(np.pi * s) ** 2
+    return np.stack([window * np.sin(2 * np.pi * loops * s), window * np.cos(2 * np.pi * loops * s)], axis=1)
+
+
+def gait_seeds(n: int, loops: int) -> dict[str, np.ndarray]:
+    """Starting gait amplitudes (2, n) [rad] by name: a small first joint in quadrature with the others."""
+    if not loops:
+        return {"": np.zeros((0, n))}
+    out = {}
+    for sign in (1.0, -1.0):
+        gait = np.zeros((2, n))
+        gait[0, 0] = 0.05
+        gait[1, 1:] = sign * np.linspace(-0.3, 1.0, n - 1) if n > 2 else sign
+        out[f"gait {'+' if sign > 0 else '-'}"] = gait
+    return out
+
+
+def gait_rates(loops: int, s: np.ndarray) -> np.ndarray:
+    """``d/ds`` of :func:`gait_shapes` (S, 2)."""
+    if not loops:
+        return np.zeros((len(s), 0))
+    w, dw = np.sin(np.pi * s) ** 2, np.pi * np.sin(2 * np.pi * s)
+    a, c = 2 * np.pi * loops * s, 2 * np.pi * loops
+    return np.stack([dw * np.sin(a) + w * c * np.cos(a), dw * np.cos(a) - w * c * np.sin(a)], axis=1)
