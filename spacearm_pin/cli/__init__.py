@@ -160,9 +160,15 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(func=cmd_simulate)
 
     plan = sub.add_parser("plan", help="Cartesian point-to-point planners of the paper (sec. 3)")
-    plan.add_argument("--method", choices=["linear", "bisection", "smooth"], required=True)
-    plan.add_argument("--start", required=True, metavar="X,Y,Z", help="[m] in the base frame, must be reachable")
-    plan.add_argument("--goal", required=True, metavar="X,Y,Z", help="[m] in the base frame, must be reachable")
+    plan.add_argument("--method", choices=["linear", "bisection", "smooth", "reactionless", "min-rotation"],
+                      required=True,
+                      help="the paper's linear, bisection, smooth; with --base floating: reactionless (six joints or "
+                      "more, the satellite's attitude held) or min-rotation (an optimised joint path)")  # fmt: skip
+    plan.add_argument("--start", metavar="X,Y,Z",
+                      help="[m] in the base frame, must be reachable (required but with --base floating: default "
+                      "the middle of the joint ranges, the arm's zero pose)")  # fmt: skip
+    plan.add_argument("--goal", required=True, metavar="X,Y,Z",
+                      help="[m] in the base frame, must be reachable (--base floating: the inertial frame)")
     plan.add_argument("--points", type=positive_int, help="linear: interpolation points n (default 100)")
     plan.add_argument("--step", type=positive_float, help="linear: time step T_s [s]; n = L / (v T_s), eq. (10)")
     plan.add_argument("--speed", type=positive_float, help="[m/s] for --step and smooth (default 0.3)")
@@ -174,6 +180,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="no reachability check: the points alone (the paper's sec. 3 examples, 0,0,0 to 10,10,10, are "
         "geometry: no arm of table 1 reaches them)",
     )  # fmt: skip
+    add_base_options(plan)
+    plan.add_argument("--out", metavar="plan.csv", help="--base floating: write the motion (the columns of torques)")
+    plan.add_argument("--plot", metavar="plan.png", help="--base floating: plot the satellite rotation and joints")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     add_contact_options(plan)
     plan.add_argument("--strict", action="store_true", help="exit 1 when the motion touches (default: report only)")

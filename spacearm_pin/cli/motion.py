@@ -213,6 +213,17 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from ..finite import check_finite, quiet_floating_point
     from ..motion.planners import bisection_plan, linear_plan, linear_points_count, smooth_plan
 
+    if args.method in ("reactionless", "min-rotation") or args.base == "floating":
+        from .plan_floating import plan_floating
+
+        return plan_floating(args)
+    if args.start is None or args.out or args.plot or any(
+        getattr(args, name) is not None for name in ("base_mass", "base_inertia", "base_com")
+    ):
+        raise UsageError(
+            "--start is needed, and --out, --plot and the satellite options are for --base floating "
+            "(--method reactionless or min-rotation)"
+        )
     _check_plan_options(args)
     start = np.array(parse_vector(args.start, length=3, name="--start"))
     goal = np.array(parse_vector(args.goal, length=3, name="--goal"))

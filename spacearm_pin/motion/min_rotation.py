@@ -339,7 +339,8 @@ def min_rotation_path(
             cache[key] = (angles, attitude.inertial_frame(x[:n], rotations[-1]) - goal)
         return cache[key]
 
-    bounds = [(lo, hi) for lo, hi in zip(lower, upper, strict=True)] * (k + 1) + [(None, None)] * (len(gait_basis.T) * n)
+    bounds = [(lo, hi) for lo, hi in zip(lower, upper, strict=True)] * (k + 1)
+    bounds += [(None, None)] * (len(gait_basis.T) * n)
     bounds += [(0.0, None)]
     constraints = [
         {"type": "ineq", "fun": lambda x: x[-1] - evaluate(x)[0]},

@@ -1,0 +1,207 @@
+"""``plan --base floating --method reactionless|min-rotation``: plans that spare the satellite.
+
+``reactionless`` (six moving joints or more, prismatic ones left still): the reaction null space
+(:mod:`~spacearm_pin.motion.reactionless`), the frame on a straight inertial line to the goal.
+``min-rotation`` (any arm, the paper's 3-DOF one): the optimised joint path of
+:mod:`~spacearm_pin.motion.min_rotation`. Either is flown with the satellite free
+(:mod:`~spacearm_pin.motion.min_rotation_profile`) and compared with the fixed-base plan of the
+same goal: the straight joint path to the goal's fixed-base IK, timed the same way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+#: Output rate [Hz] of the planned motion's rows.
+PLAN_RATE = 100.0
+#: Times the reactionless motion is slowed down when a joint exceeds its velocity limit.
+SLOWDOWN_TRIES = 4
+
+
+def _refuse_fixed_base_options(args: argparse.Namespace) -> None:
+    from .common import UsageError
+
+    if args.base != "floating":
+        raise UsageError(f"--method {args.method} plans for a free satellite: add --base floating")
+    for option, given in (("--points", args.points), ("--step", args.step), ("--tol", args.tol),
+                          ("--speed", args.speed)):  # fmt: skip
+        if given is not None:
+            raise UsageError(f"{option} is not used by --method {args.method}; leave it out")
+    if args.geometry_only:
+        raise UsageError(f"--geometry-only has no robot to plan for: leave it out with --method {args.method}")
+
+
+def _start(args: argparse.Namespace, robot, attitude) -> Any:
+    """Start joints: the IK of ``--start`` (X,Y,Z, base frame), else the middle of the joint ranges."""
+    import numpy as np
+
+    from ..motion.min_rotation import fixed_base_ik
+    from .common import UsageError, parse_vector
+
+    lower, upper, _ = robot.joint_ranges()
+    middle = np.where(np.isfinite(lower + upper), 0.5 * (lower + upper), 0.0)
+    if args.start is None:
+        return middle
+    start = np.array(parse_vector(args.start, length=3, name="--start"))
+    q0 = fixed_base_ik(attitude, start, middle)
+    miss = float(np.linalg.norm(attitude.local_frame(q0) - start))
+    if miss > 1e-4:
+        raise UsageError(f"--start {args.start}: not reachable by the frame (closest {miss:.3g} m away)")
+    return q0
+
+
+def _moving_joints(robot) -> Any:
+    """The revolute and continuous joints (a hand's prismatic fingers stay still)."""
+    import numpy as np
+
+    joints = list(robot.model.joints)[2:]
+    return np.array([j.idx_v - 6 for j in joints if not j.shortname().startswith("JointModelP")], dtype=int)
+
+
+def _reactionless(robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
+    import numpy as np
+    import pinocchio as pin
+
+    from ..model.floating_state import full_configuration
+    from ..model.limits import TIP_SPEED_LIMIT
+    from ..motion.min_rotation_profile import QUINTIC_PEAK
+    from ..motion.reactionless import frame_in_inertial, reactionless_motion
+    from ..motion.trajectory import JointTrajectory
+
+    com0 = pin.centerOfMass(robot.model, robot.data, full_configuration(robot, q0)).copy()
+    length = float(np.linalg.norm(goal - frame_in_inertial(robot, q0, com0, frame)))
+    duration = max(1.02 * QUINTIC_PEAK * length / TIP_SPEED_LIMIT, 1.0)
+    limits = np.asarray(robot.model.velocityLimit[6:], dtype=float)
+    for _ in range(SLOWDOWN_TRIES):
+        motion = reactionless_motion(
+            robot, q0, goal, duration, rate=PLAN_RATE, frame=frame, joints=_moving_joints(robot)
+        )
+        over = float(np.max(np.abs(motion.qd) / limits))
+        if over <= 1.0:
+            break
+        duration *= 1.05 * over
+    qdd = np.gradient(motion.qd, motion.t, axis=0)
+    return JointTrajectory(motion.t, motion.q, motion.qd, qdd), {
+        "planner_attitude_deg": float(np.degrees(np.max(motion.attitude_rad))), "planner_miss_m": motion.miss_m,
+    }  # fmt: skip
+
+
+def _min_rotation(args, robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
+    import numpy as np
+
+    from ..motion.min_rotation import min_rotation_path
+    from ..motion.min_rotation_timing import path_duration, timed_path
+    from .common import motion_robot
+    from .contacts import contact_model
+
+    collision = contact_model(args, motion_robot(args))
+    path = min_rotation_path(robot, goal, q0, frame=frame, collision=collision, **MIN_ROTATION_SETTINGS)
+    motion = timed_path(path, path_duration(robot, path, frame=frame), rate=PLAN_RATE)
+    return motion, {
+        "planner_largest_rotation_deg": float(np.degrees(path.largest_rad)),
+        "planner_final_rotation_deg": float(np.degrees(path.final_rad)), "planner_miss_m": path.miss_m,
+        "seeds": path.seeds,
+    }  # fmt: skip
+
+
+#: The optimiser's settings for ``plan`` (within a minute on two cores for the paper's arm).
+MIN_ROTATION_SETTINGS: dict[str, Any] = {"control_points": 4, "loops": 12, "samples": 480, "max_iterations": 80,
+                                         "seeds": ["straight, gait +"]}  # fmt: skip
+
+
+def plan_floating(args: argparse.Namespace) -> int:
+    """``plan --method reactionless|min-rotation --base floating``: plan, fly, compare, write."""
+    import numpy as np
+
+    from ..csv_table import write_table_csv
+    from ..finite import quiet_floating_point
+    from ..motion.min_rotation import PathAttitude, fixed_base_ik
+    from ..motion.min_rotation_profile import fly, line_duration, quintic_line
+    from ..text import json_text
+    from .common import check_outputs, floating_robot, motion_robot, parse_vector, resolve_urdf, robot_label
+    from .contacts import contact_lines, contact_summary, contact_sweep, touched
+
+    _refuse_fixed_base_options(args)
+    check_outputs({"--out": args.out, "--plot": args.plot}, inputs=[resolve_urdf(args)])
+    goal = np.array(parse_vector(args.goal, length=3, name="--goal"))
+    robot = floating_robot(args)
+    attitude = PathAttitude(robot, np.zeros(robot.n), args.frame)
+    q0 = _start(args, robot, attitude)
+    begun = time.perf_counter()
+    with quiet_floating_point():
+        if args.method == "reactionless":
+            motion, planner = _reactionless(robot, q0, goal, args.frame)
+        else:
+            motion, planner = _min_rotation(args, robot, q0, goal, args.frame)
+        planning_s = time.perf_counter() - begun
+        flown = fly(robot, motion, goal, args.frame)
+        attitude = PathAttitude(robot, q0, args.frame)
+        q_fixed = fixed_base_ik(attitude, goal, q0)
+        line = quintic_line(q0, q_fixed, line_duration(robot, q0, q_fixed, args.frame), PLAN_RATE)
+        fixed = fly(robot, line, goal, args.frame)
+    sweep = contact_sweep(args, motion_robot(args))
+    if sweep is not None:
+        sweep.feed(motion.t, motion.q)
+    contacts = contact_summary(sweep)
+    from ..model.limits import CAPTURE_TOLERANCE
+
+    data = {
+        "method": args.method, "robot": robot_label(args), "frame": args.frame or robot.tool_frame,
+        "goal_inertial_m": goal.tolist(), "q_start_rad": q0.tolist(), "q_end_rad": motion.q[-1].tolist(),
+        "satellite": robot.satellite.to_dict(), "planning_s": planning_s, **flown.summary(),
+        "captured": flown.miss_m <= CAPTURE_TOLERANCE, "capture_tolerance_m": CAPTURE_TOLERANCE,
+        "planner": planner, "fixed_base_plan": fixed.summary(), **contacts,
+    }  # fmt: skip
+    if args.out:
+        write_table_csv(args.out, flown.columns, flown.table)
+    if args.plot:
+        _plot(args.plot, flown, fixed)
+    if args.json:
+        print(json_text(data))
+    else:
+        print(_text(data))
+        print(contact_lines(contacts, args.strict))
+    return 1 if args.strict and (touched(contacts) or not data["captured"]) else 0
+
+
+def _text(data: dict[str, Any]) -> str:
+    fixed = data["fixed_base_plan"]
+    torques = ", ".join(f"{x:.4g}" for x in data["peak_torques"])
+    return "\n".join([
+        f"{data['method']}: {data['robot']}, frame {data['frame']}, goal {data['goal_inertial_m']} m (inertial), "
+        f"{data['duration_s']:.4g} s, planned in {data['planning_s']:.3g} s",
+        f"  satellite rotation: largest {data['largest_rotation_deg']:.4g} deg, final "
+        f"{data['final_rotation_deg']:.4g} deg (the fixed-base plan: {fixed['largest_rotation_deg']:.4g} deg, {fixed['final_rotation_deg']:.4g} deg)",
+        f"  miss {data['miss_m'] * 1e3:.4g} mm ({'captured' if data['captured'] else 'NOT captured'} "
+        f"within "
+        f"{data['capture_tolerance_m'] * 1e3:g} mm; the fixed-base plan misses by {fixed['miss_m'] * 1e3:.4g} mm)",
+        f"  peak torques {torques} (fixed-base plan: {', '.join(f'{x:.4g}' for x in fixed['peak_torques'])}), "
+        f"peak power {data['peak_power_w']:.4g} W ({fixed['peak_power_w']:.4g} W), peak tip speed "
+        f"{data['peak_tip_speed_m_s']:.4g} m/s",
+    ])  # fmt: skip
+
+
+def _plot(path: str, flown, fixed) -> None:
+    """The satellite's rotation over time, ours against the fixed-base plan's, and our joint angles."""
+    import numpy as np
+
+    from ..motion.floating_motion import rotation_angle
+    from ..plots import _pyplot, _save
+
+    plt = _pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=False)
+    for plan, label in ((flown, "planned"), (fixed, "fixed-base plan")):
+        columns = plan.columns
+        quat = plan.table[:, columns.index("base_qx") : columns.index("base_qw") + 1]
+        top.plot(plan.table[:, 0], np.degrees(rotation_angle(quat)), label=label)
+    top.set_ylabel("satellite rotation [deg]")
+    top.legend()
+    n = sum(1 for c in flown.columns if c.startswith("q") and c[1:].isdigit())
+    for j in range(n):
+        bottom.plot(flown.table[:, 0], flown.table[:, 1 + j], label=f"q{j + 1}")
+    bottom.set_xlabel("t [s]")
+    bottom.set_ylabel("joint [rad]")
+    bottom.legend()
+    _save(fig, path)
