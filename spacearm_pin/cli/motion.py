@@ -302,7 +302,11 @@ def cmd_torques(args: argparse.Namespace) -> int:
     urdf = resolve_urdf(args)
     check_outputs({"--out": args.out, "--plot": args.plot}, inputs=[args.waypoints, urdf])
     robot = motion_robot(args)
-    waypoints = read_waypoints(args.waypoints, robot.joint_names, robot.model.nv)
+    from .plan_floating import profile_waypoints  # a written profile (plan --out, torques --out) as it is
+
+    waypoints = profile_waypoints(args.waypoints, robot.model.nv) or read_waypoints(
+        args.waypoints, robot.joint_names, robot.model.nv
+    )
     if args.speed is not None and waypoints.times is not None:
         raise UsageError(
             f"--speed times waypoints without times, and {waypoints.path.name} has a t column: leave one out"

@@ -173,10 +173,11 @@ def _text(data: dict[str, Any]) -> str:
         f"{data['method']}: {data['robot']}, frame {data['frame']}, goal {data['goal_inertial_m']} m (inertial), "
         f"{data['duration_s']:.4g} s, planned in {data['planning_s']:.3g} s",
         f"  satellite rotation: largest {data['largest_rotation_deg']:.4g} deg, final "
-        f"{data['final_rotation_deg']:.4g} deg (the fixed-base plan: {fixed['largest_rotation_deg']:.4g} deg, {fixed['final_rotation_deg']:.4g} deg)",
+        f"{data['final_rotation_deg']:.4g} deg (the fixed-base plan: {fixed['largest_rotation_deg']:.4g} deg, "
+        f"{fixed['final_rotation_deg']:.4g} deg)",
         f"  miss {data['miss_m'] * 1e3:.4g} mm ({'captured' if data['captured'] else 'NOT captured'} "
-        f"within "
-        f"{data['capture_tolerance_m'] * 1e3:g} mm; the fixed-base plan misses by {fixed['miss_m'] * 1e3:.4g} mm)",
+        f"within {data['capture_tolerance_m'] * 1e3:g} mm; the fixed-base plan misses by "
+        f"{fixed['miss_m'] * 1e3:.4g} mm)",
         f"  peak torques {torques} (fixed-base plan: {', '.join(f'{x:.4g}' for x in fixed['peak_torques'])}), "
         f"peak power {data['peak_power_w']:.4g} W ({fixed['peak_power_w']:.4g} W), peak tip speed "
         f"{data['peak_tip_speed_m_s']:.4g} m/s",
@@ -205,3 +206,41 @@ def _plot(path: str, flown, fixed) -> None:
     bottom.set_ylabel("joint [rad]")
     bottom.legend()
     _save(fig, path)
+
+
+def profile_waypoints(path: str, nv: int):
+    """A written profile (``t,q1..qN,dq1..``, as ``plan --out`` and ``torques --out`` write) as joint waypoints.
+
+    Every k-th row is kept (the last always) so that there are at most
+    :data:`~spacearm_pin.motion.waypoints.MAX_WAYPOINTS`; ``None`` when the file is not a profile
+    (then the waypoint reader handles it, and its errors).
+
+    Args:
+        path: the CSV.
+        nv: the robot's joints.
+    """
+    import numpy as np
+
+    from ..motion.waypoints import MAX_WAYPOINTS, WaypointError, Waypoints
+
+    joints = [f"q{k + 1}" for k in range(nv)]
+    try:
+        with open(path, encoding="utf-8-sig") as handle:
+            header = [h.strip() for h in handle.readline().split(",")]
+    except (OSError, UnicodeDecodeError):
+        return None
+    if header[: 1 + nv] != ["t", *joints] or "dq1" not in header:
+        return None
+    try:
+        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except ValueError as exc:
+        raise WaypointError(path, f"is not a numeric profile ({exc})") from None
+    if table.shape[1] != len(header) or len(table) < 2 or not np.all(np.isfinite(table)):
+        raise WaypointError(path, f"expected {len(header)} finite numbers a row and at least 2 rows")
+    t = table[:, 0]
+    if np.any(np.diff(t) <= 0):
+        raise WaypointError(path, "the times do not increase")
+    keep = np.unique(np.append(np.arange(0, len(t), int(np.ceil(len(t) / MAX_WAYPOINTS))), len(t) - 1))
+    from pathlib import Path
+
+    return Waypoints(Path(path), "q", table[keep, 1 : 1 + nv], t[keep], [int(k) + 2 for k in keep])

@@ -41,6 +41,8 @@ FINAL_WEIGHT = 0.5
 QUINTIC_PEAK = 1.875
 #: The found path is re-scored on this many times the optimiser's samples, with the CRBA.
 RESCORE_FACTOR = 4
+#: Margin [rad or m] the optimiser keeps from the joint limits (the path between its samples stays within).
+JOINT_MARGIN = 0.01
 #: Clearance [m] the optimiser keeps between the checked pairs (the found path is swept after).
 CLEARANCE_MARGIN = 0.03
 #: Every how many samples the clearance is constrained.
@@ -307,8 +309,9 @@ def min_rotation_path(
     goal = np.asarray(goal, dtype=float)
     attitude = PathAttitude(robot, q0, frame)
     lower, upper, _ = robot.joint_ranges()
+    inner_lower, inner_upper = lower + JOINT_MARGIN, upper - JOINT_MARGIN  # the path between the samples too
     s = np.linspace(0.0, 1.0, samples + 1)
-    qf_guess = fixed_base_ik(attitude, goal, q0)
+    qf_guess = np.clip(fixed_base_ik(attitude, goal, q0), lower + JOINT_MARGIN, upper - JOINT_MARGIN)
     k = control_points
     cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
     gait_basis = gait_shapes(loops, s)
@@ -339,7 +342,7 @@ def min_rotation_path(
             cache[key] = (angles, attitude.inertial_frame(x[:n], rotations[-1]) - goal)
         return cache[key]
 
-    bounds = [(lo, hi) for lo, hi in zip(lower, upper, strict=True)] * (k + 1)
+    bounds = [(lo, hi) for lo, hi in zip(inner_lower, inner_upper, strict=True)] * (k + 1)
     bounds += [(None, None)] * (len(gait_basis.T) * n)
     bounds += [(0.0, None)]
     constraints = [
@@ -354,11 +357,11 @@ def min_rotation_path(
         constraints.append(
             {
                 "type": "ineq",
-                "fun": lambda x: np.concatenate([(joints(x) - lower).ravel(), (upper - joints(x)).ravel()]),
+                "fun": lambda x: np.concatenate([(joints(x) - inner_lower).ravel(), (inner_upper - joints(x)).ravel()]),
             }
         )
     tried, best, best_key = [], None, None
-    shapes = seed_shapes(q0, qf_guess, lower, upper, k)
+    shapes = seed_shapes(q0, qf_guess, inner_lower, inner_upper, k)
     gaits = gait_seeds(n, loops)
     for name in seeds if seeds is not None else [f"{a}{', ' + b if b else ''}" for a in shapes for b in gaits]:
         spline_name, _, gait_name = name.partition(", ")

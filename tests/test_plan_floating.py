@@ -1,0 +1,94 @@
+"""``plan --base floating``: the reactionless plan of the Panda on a satellite end to end, and bad input.
+
+The written profile is re-flown in the test: the satellite's pose integrated from the written
+joint rows alone (Pinocchio's centroidal map, zero momentum, exponential-map steps), the tool
+placed by the free-flyer kinematics. Then the same file goes through ``torques`` and
+``view --html`` as it is.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.interpolate import CubicSpline
+
+from spacearm_pin.cli import main
+from spacearm_pin.model.floating import load_floating_robot
+from spacearm_pin.model.floating_state import full_configuration
+from spacearm_pin.model.robots import find_robot_urdf
+
+SATELLITE = ("--base-mass", "200", "--base-inertia", "20,20,20", "--base-com", "0,0,-0.5")
+GOAL = np.array([0.5, 0.1, 0.5])
+#: The issue's bound on the attitude over a reactionless motion [rad].
+ATTITUDE_BOUND = 1e-6
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def reflown(robot, t, q, substeps=2):
+    """The largest rotation [rad] and the final base pose (7,), from the joint rows alone."""
+    spline = CubicSpline(t, q, axis=0)
+    rate = spline.derivative()
+    pose, largest = pin.SE3.Identity(), 0.0
+    grid = np.linspace(t[0], t[-1], substeps * (len(t) - 1) + 1)
+    for a, b in itertools.pairwise(grid):
+        mid = 0.5 * (a + b)
+        ag = pin.computeCentroidalMap(
+            robot.model, robot.data, full_configuration(robot, spline(mid), pin.SE3ToXYZQUAT(pose))
+        )
+        pose = pose * pin.exp6(pin.Motion(-np.linalg.solve(ag[:, :6], ag[:, 6:] @ rate(mid)) * (b - a)))
+        largest = max(largest, float(np.linalg.norm(pin.log3(pose.rotation))))
+    return largest, pin.SE3ToXYZQUAT(pose)
+
+
+def test_panda_reactionless_through_plan_torques_and_view(capsys, tmp_path):
+    out_csv, html = tmp_path / "plan.csv", tmp_path / "plan.html"
+    code, out, err = run(capsys, "plan", "--base", "floating", "--method", "reactionless", "--robot", "panda",
+                         *SATELLITE, "--goal", ",".join(map(str, GOAL)), "--out", out_csv, "--json")  # fmt: skip
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["captured"] and data["contacts"]["first_contact"] is None
+    assert np.radians(data["largest_rotation_deg"]) <= ATTITUDE_BOUND
+    assert data["fixed_base_plan"]["largest_rotation_deg"] > 0.1  # the comparison turns it: the check can fail
+    table = np.genfromtxt(out_csv, delimiter=",", names=True)
+    robot = load_floating_robot(find_robot_urdf("panda"), base_mass=200.0, base_inertia=(20, 20, 20),
+                                base_com=(0, 0, -0.5), with_visuals=False)  # fmt: skip
+    q = np.column_stack([table[f"q{k + 1}"] for k in range(robot.n)])
+    largest, pose = reflown(robot, table["t"], q)
+    assert largest <= ATTITUDE_BOUND, largest
+    pin.framesForwardKinematics(robot.model, robot.data, full_configuration(robot, q[-1], pose))
+    tool = robot.data.oMf[robot.frame_id()].translation
+    assert np.linalg.norm(tool - GOAL) <= 1e-3
+    assert np.linalg.norm(tool - [table["x"][-1], table["y"][-1], table["z"][-1]]) <= 1e-4
+    # the same file through torques and view, as it is
+    code, out, err = run(capsys, "torques", out_csv, "--robot", "panda", "--base", "floating", *SATELLITE, "--json")
+    assert code == 0, err
+    assert json.loads(out)["max_base_rotation_rad"] <= ATTITUDE_BOUND
+    code, _, err = run(capsys, "view", out_csv, "--robot", "panda", "--base", "floating", *SATELLITE, "--html", html)
+    assert code == 0, err
+    assert html.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (("--method", "min-rotation", "--goal", "2,0.8,0.9"), "--base floating"),
+        (("--method", "smooth", "--goal", "2,0.8,0.9"), "--start"),
+        (("--method", "reactionless", "--base", "floating", "--goal", "2,0.8,0.9"), "at least 6"),
+        (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8"), "--goal"),
+        (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8,0.9", "--tol", "0.1"), "--tol"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, words):
+    out_csv = tmp_path / "plan.csv"
+    code, out, err = run(capsys, "plan", *argv, "--out", out_csv)
+    assert code == 2 and out == "" and not out_csv.exists()
+    assert err.startswith("spacearm: error:") and len(err.strip().splitlines()) == 1 and words in err, err
