@@ -7,7 +7,8 @@ measured in the same run (best of ``--repeat`` runs for both sides).
 Usage: ``python tools/bench.py [--samples N] [--repeat R] [--only NAME ...]``; the sweep of
 ``verify`` over every robot of example-robot-data (minutes) runs only when named:
 ``python tools/bench.py --only sweep [--sweep-samples 200]``; ``spacearm sweep``'s scaling on Dask
-workers likewise: ``python tools/bench.py --only sweep-scaling [--scaling-samples 200]``.
+workers likewise: ``python tools/bench.py --only sweep-scaling [--scaling-samples 200]``; the
+min-rotation planner likewise: ``python tools/bench.py --only plan``.
 """
 
 from __future__ import annotations
@@ -467,19 +468,38 @@ def bench_contacts(repeat: int) -> list[str]:
     ]
 
 
+def bench_plan() -> list[str]:
+    """``plan --base floating --method min-rotation`` of the sec. 2.2 goal (target: planning within 60 s)."""
+    import json
+
+    start = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-m", "spacearm_pin", "plan", "--base", "floating", "--method", "min-rotation", "--goal",
+         "2.0,0.8,0.9", "--json"], capture_output=True, text=True, check=False, env=_environment(),
+    )  # fmt: skip
+    whole = time.perf_counter() - start
+    data = json.loads(done.stdout)
+    return [
+        f"plan --method min-rotation, sec. 2.2 goal: planning {data['planning_s']:.1f} s (target <= 60 s), whole "
+        f"process {whole:.1f} s; satellite largest rotation {data['largest_rotation_deg']:.3g} deg, final "
+        f"{data['final_rotation_deg']:.3g} deg, miss {data['miss_m'] * 1e3:.3g} mm"
+    ]
+
+
 def main() -> None:
     """Run the benchmarks asked for and print one line per figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=300_000)
     parser.add_argument("--repeat", type=int, default=3)
     names = [
-        "verify", "lagrange-euler", "torques", "simulate", "floating", "derive", "contacts", "sweep", "sweep-scaling"
-    ]
+        "verify", "lagrange-euler", "torques", "simulate", "floating", "derive", "contacts", "sweep", "sweep-scaling",
+        "plan",
+    ]  # fmt: skip
     parser.add_argument("--only", nargs="*", choices=names, help="benchmarks to run (sweep only when named)")
     parser.add_argument("--sweep-samples", type=int, default=200, help="random states per robot of the sweep")
     parser.add_argument("--scaling-samples", type=int, default=200, help="samples of --only sweep-scaling")
     args = parser.parse_args()
-    only = set(args.only or [n for n in names if n not in ("sweep", "sweep-scaling")])
+    only = set(args.only or [n for n in names if n not in ("sweep", "sweep-scaling", "plan")])
     process_seconds(["info"])  # writes the bytecode cache once: every measured start then reads it
     lines: list[str] = []
     if "verify" in only:
@@ -500,6 +520,8 @@ def main() -> None:
         lines += bench_sweep(args.sweep_samples)
     if "sweep-scaling" in only:
         lines += bench_sweep_scaling(args.scaling_samples)
+    if "plan" in only:
+        lines += bench_plan()
     print("\n".join(lines))
 
 
