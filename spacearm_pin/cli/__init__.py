@@ -168,7 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="[m] in the base frame, must be reachable (required but with --base floating: default "
                       "the middle of the joint ranges, the arm's zero pose)")  # fmt: skip
     plan.add_argument("--goal", required=True, metavar="X,Y,Z",
-                      help="[m] in the base frame, must be reachable (--base floating: the inertial frame)")
+                      help="[m] in the base frame, reachable (--base floating: the inertial frame)")  # fmt: skip
     plan.add_argument("--points", type=positive_int, help="linear: interpolation points n (default 100)")
     plan.add_argument("--step", type=positive_float, help="linear: time step T_s [s]; n = L / (v T_s), eq. (10)")
     plan.add_argument("--speed", type=positive_float, help="[m/s] for --step and smooth (default 0.3)")
