@@ -8,7 +8,8 @@ Usage: ``python tools/bench.py [--samples N] [--repeat R] [--only NAME ...]``; t
 ``verify`` over every robot of example-robot-data (minutes) runs only when named:
 ``python tools/bench.py --only sweep [--sweep-samples 200]``; ``spacearm sweep``'s scaling on Dask
 workers likewise: ``python tools/bench.py --only sweep-scaling [--scaling-samples 200]``; the
-min-rotation planner likewise: ``python tools/bench.py --only plan``.
+min-rotation planner likewise: ``python tools/bench.py --only plan`` (and its best against the
+number of loops of its gait, minutes: ``--only plan-loops``).
 """
 
 from __future__ import annotations
@@ -486,6 +487,29 @@ def bench_plan() -> list[str]:
     ]
 
 
+def bench_plan_loops() -> list[str]:
+    """The min-rotation planner's best on the sec. 2.2 goal against the gait's number of loops (minutes)."""
+    from spacearm_pin.model.collision import load_collision_model
+    from spacearm_pin.model.floating import load_floating_robot
+    from spacearm_pin.motion.min_rotation import min_rotation_path
+
+    robot = load_floating_robot(with_visuals=False)
+    collision = load_collision_model(robot.path, pin.buildModelFromUrdf(str(robot.path)))
+    lines = []
+    for loops in (0, 6, 9, 12, 16, 24):
+        start = time.perf_counter()
+        path = min_rotation_path(
+            robot, np.array([2.0, 0.8, 0.9]), control_points=4, loops=loops, samples=max(40 * loops, 160),
+            max_iterations=80, seeds=["straight, gait +" if loops else "straight"], collision=collision,
+        )  # fmt: skip
+        lines.append(
+            f"min-rotation, {loops} loops: largest {np.degrees(path.largest_rad):.3g} deg, final "
+            f"{np.degrees(path.final_rad):.3g} deg, miss {path.miss_m * 1e3:.3g} mm, "
+            f"{time.perf_counter() - start:.0f} s"
+        )
+    return lines
+
+
 def main() -> None:
     """Run the benchmarks asked for and print one line per figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -493,13 +517,13 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     names = [
         "verify", "lagrange-euler", "torques", "simulate", "floating", "derive", "contacts", "sweep", "sweep-scaling",
-        "plan",
+        "plan", "plan-loops",
     ]  # fmt: skip
     parser.add_argument("--only", nargs="*", choices=names, help="benchmarks to run (sweep only when named)")
     parser.add_argument("--sweep-samples", type=int, default=200, help="random states per robot of the sweep")
     parser.add_argument("--scaling-samples", type=int, default=200, help="samples of --only sweep-scaling")
     args = parser.parse_args()
-    only = set(args.only or [n for n in names if n not in ("sweep", "sweep-scaling", "plan")])
+    only = set(args.only or [n for n in names if n not in ("sweep", "sweep-scaling", "plan", "plan-loops")])
     process_seconds(["info"])  # writes the bytecode cache once: every measured start then reads it
     lines: list[str] = []
     if "verify" in only:
@@ -522,6 +546,8 @@ def main() -> None:
         lines += bench_sweep_scaling(args.scaling_samples)
     if "plan" in only:
         lines += bench_plan()
+    if "plan-loops" in only:
+        lines += bench_plan_loops()
     print("\n".join(lines))
 
 
