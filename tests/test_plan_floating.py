@@ -92,3 +92,27 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, words):
     code, out, err = run(capsys, "plan", *argv, "--out", out_csv)
     assert code == 2 and out == "" and not out_csv.exists()
     assert err.startswith("spacearm: error:") and len(err.strip().splitlines()) == 1 and words in err, err
+
+
+@pytest.mark.slow
+def test_min_rotation_on_the_paper_goal_reflown_from_the_written_csv(capsys, tmp_path):
+    """The sec. 2.2 goal through the command (about a minute): the written joints re-flown agree with the summary."""
+    out_csv = tmp_path / "plan.csv"
+    goal = np.array([2.0, 0.8, 0.9])
+    code, out, err = run(capsys, "plan", "--base", "floating", "--method", "min-rotation", "--goal", "2.0,0.8,0.9",
+                         "--out", out_csv, "--json")  # fmt: skip
+    assert code == 0, err
+    data = json.loads(out)
+    table = np.genfromtxt(out_csv, delimiter=",", names=True)
+    robot = load_floating_robot(with_visuals=False)
+    q = np.column_stack([table[f"q{k + 1}"] for k in range(robot.n)])
+    keep = np.unique(np.append(np.arange(0, len(q), 10), len(q) - 1))  # every 10th row, four steps each
+    largest, pose = reflown(robot, table["t"][keep], q[keep], substeps=4)
+    final = float(np.linalg.norm(pin.log3(pin.XYZQUATToSE3(pose).rotation)))
+    assert abs(largest - np.radians(data["largest_rotation_deg"])) <= 2e-4
+    assert abs(final - np.radians(data["final_rotation_deg"])) <= 2e-4
+    pin.framesForwardKinematics(robot.model, robot.data, full_configuration(robot, q[-1], pose))
+    miss = np.linalg.norm(robot.data.oMf[robot.frame_id()].translation - goal)
+    assert miss <= 0.05 and abs(miss - data["miss_m"]) <= 2e-3
+    assert data["contacts"]["first_contact"] is None
+    assert data["largest_rotation_deg"] < data["fixed_base_plan"]["largest_rotation_deg"] / 3
