@@ -287,7 +287,7 @@ def min_rotation_path(
         q0: start joint positions [rad], shape (n,) (default zero).
         frame: the captured frame (default the robot's tool frame).
         control_points: interior B-spline control points per joint.
-        loops: with ``loops > 0``, a periodic gait is added to the spline: ``sin²(πs) (a sin(2π L s) +
+        loops: with ``loops > 0``, a periodic gait is added to the spline: ``w(s) (a sin(2π L s) +
             b cos(2π L s))`` per joint (``L = loops``), ``a``, ``b`` optimised too.
         samples: segments of the attitude integration.
         max_iterations: SLSQP's iterations per seed.
@@ -400,10 +400,10 @@ def rescored(path: MinRotationPath, attitude: PathAttitude, goal: np.ndarray, sa
 
 
 def gait_shapes(loops: int, s: np.ndarray) -> np.ndarray:
-    """The gait's basis (S, 2) at ``s`` (S,): ``sin²(πs) sin(2πLs)``, ``sin²(πs) cos(2πLs)``; (S, 0) without loops."""
+    """The gait's basis (S, 2) at ``s`` (S,): ``w(s) sin(2πLs)``, ``w(s) cos(2πLs)``; (S, 0) without loops."""
     if not loops:
         return np.zeros((len(s), 0))
-    window = np.sin(np.pi * s) ** 2
+    window = gait_window(s)[0]
     return np.stack([window * np.sin(2 * np.pi * loops * s), window * np.cos(2 * np.pi * loops * s)], axis=1)
 
 
@@ -424,6 +424,12 @@ def gait_rates(loops: int, s: np.ndarray) -> np.ndarray:
     """``d/ds`` of :func:`gait_shapes` (S, 2)."""
     if not loops:
         return np.zeros((len(s), 0))
-    w, dw = np.sin(np.pi * s) ** 2, np.pi * np.sin(2 * np.pi * s)
+    w, dw = gait_window(s)
     a, c = 2 * np.pi * loops * s, 2 * np.pi * loops
     return np.stack([dw * np.sin(a) + w * c * np.cos(a), dw * np.cos(a) - w * c * np.sin(a)], axis=1)
+
+
+def gait_window(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The gait's envelope ``w = 1 - cos⁸(πs)`` (0 with zero slope at the ends, flat between) and ``dw/ds``."""
+    c = np.cos(np.pi * s)
+    return 1.0 - c**8, 8.0 * np.pi * c**7 * np.sin(np.pi * s)
