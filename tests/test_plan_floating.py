@@ -82,6 +82,7 @@ def test_panda_reactionless_through_plan_torques_and_view(capsys, tmp_path):
     [
         (("--method", "min-rotation", "--goal", "2,0.8,0.9"), "--base floating"),
         (("--method", "smooth", "--goal", "2,0.8,0.9"), "--start"),
+        (("--method", "smooth", "--base", "floating", "--goal", "2,0.8,0.9"), "reactionless or min-rotation"),
         (("--method", "reactionless", "--base", "floating", "--goal", "2,0.8,0.9"), "at least 6"),
         (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8"), "--goal"),
         (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8,0.9", "--tol", "0.1"), "--tol"),

@@ -23,6 +23,11 @@ SLOWDOWN_TRIES = 4
 def _refuse_fixed_base_options(args: argparse.Namespace) -> None:
     from .common import UsageError
 
+    if args.method not in ("reactionless", "min-rotation"):
+        raise UsageError(
+            f"--method {args.method} with --base floating: the paper's planners are for a fixed base; a free "
+            "satellite is planned with --method reactionless or min-rotation"
+        )
     if args.base != "floating":
         raise UsageError(f"--method {args.method} plans for a free satellite: add --base floating")
     for option, given in (("--points", args.points), ("--step", args.step), ("--tol", args.tol),
