@@ -481,7 +481,8 @@ def bench_plan() -> list[str]:
     whole = time.perf_counter() - start
     data = json.loads(done.stdout)
     return [
-        f"plan --method min-rotation, sec. 2.2 goal: planning {data['planning_s']:.1f} s (target <= 60 s), whole "
+        f"plan --method min-rotation, sec. 2.2 goal: planning {data['planning_s']:.1f} s (CPU "
+        f"{data['planning_cpu_s']:.1f} s; target <= 60 s), whole "
         f"process {whole:.1f} s; satellite largest rotation {data['largest_rotation_deg']:.3g} deg, final "
         f"{data['final_rotation_deg']:.3g} deg, miss {data['miss_m'] * 1e3:.3g} mm"
     ]

@@ -134,13 +134,13 @@ def plan_floating(args: argparse.Namespace) -> int:
     robot = floating_robot(args)
     attitude = PathAttitude(robot, np.zeros(robot.n), args.frame)
     q0 = _start(args, robot, attitude)
-    begun = time.perf_counter()
+    begun, begun_cpu = time.perf_counter(), time.process_time()
     with quiet_floating_point():
         if args.method == "reactionless":
             motion, planner = _reactionless(robot, q0, goal, args.frame)
         else:
             motion, planner = _min_rotation(args, robot, q0, goal, args.frame)
-        planning_s = time.perf_counter() - begun
+        planning_s, planning_cpu_s = time.perf_counter() - begun, time.process_time() - begun_cpu
         flown = fly(robot, motion, goal, args.frame)
         attitude = PathAttitude(robot, q0, args.frame)
         q_fixed = fixed_base_ik(attitude, goal, q0)
@@ -155,7 +155,8 @@ def plan_floating(args: argparse.Namespace) -> int:
     data = {
         "method": args.method, "robot": robot_label(args), "frame": args.frame or robot.tool_frame,
         "goal_inertial_m": goal.tolist(), "q_start_rad": q0.tolist(), "q_end_rad": motion.q[-1].tolist(),
-        "satellite": robot.satellite.to_dict(), "planning_s": planning_s, **flown.summary(),
+        "satellite": robot.satellite.to_dict(), "planning_s": planning_s, "planning_cpu_s": planning_cpu_s,
+        **flown.summary(),
         "captured": flown.miss_m <= CAPTURE_TOLERANCE, "capture_tolerance_m": CAPTURE_TOLERANCE,
         "planner": planner, "fixed_base_plan": fixed.summary(), **contacts,
     }  # fmt: skip
