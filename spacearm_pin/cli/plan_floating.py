@@ -163,7 +163,7 @@ def plan_floating(args: argparse.Namespace) -> int:
     if args.out:
         write_table_csv(args.out, flown.columns, flown.table)
     if args.plot:
-        _plot(args.plot, flown, fixed)
+        _plot(args.plot, flown, fixed, robot if robot.n == 3 else None, args.frame)
     if args.json:
         print(json_text(data))
     else:
@@ -190,15 +190,37 @@ def _text(data: dict[str, Any]) -> str:
     ])  # fmt: skip
 
 
-def _plot(path: str, flown, fixed) -> None:
-    """The satellite's rotation over time, ours against the fixed-base plan's, and our joint angles."""
+#: Grid points per joint of the disturbance map in ``--plot``.
+MAP_POINTS = 31
+
+
+def _plot(path: str, flown, fixed, arm=None, frame: str | None = None) -> None:
+    """The satellite's rotation over time (ours, the fixed-base plan's), our joints, and a 3-joint arm's map.
+
+    The map: the disturbance map (rotation per metre of vertical tool motion over (θ2, θ3)) with our path.
+    """
     import numpy as np
 
     from ..motion.floating_motion import rotation_angle
     from ..plots import _pyplot, _save
 
     plt = _pyplot()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=False)
+    rows = 3 if arm is not None else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 3 * rows), sharex=False)
+    top, bottom = axes[0], axes[1]
+    if arm is not None:
+        from ..motion.min_rotation_map import disturbance_map
+
+        lower, upper, _ = arm.joint_ranges()
+        theta2, theta3 = (np.linspace(lower[k], upper[k], MAP_POINTS) for k in (1, 2))
+        grid = np.degrees(disturbance_map(arm, theta2, theta3, np.array([0.0, 0.0, 1.0]), frame))
+        shown = axes[2].pcolormesh(theta3, theta2, np.minimum(grid, np.nanpercentile(grid, 95)), shading="auto")
+        fig.colorbar(shown, ax=axes[2], label="deg per m of vertical tool motion")
+        axes[2].plot(flown.table[:, 3], flown.table[:, 2], "w-", lw=0.8, label="planned path")
+        axes[2].set_xlabel("θ3 [rad]")
+        axes[2].set_ylabel("θ2 [rad]")
+        axes[2].set_title("disturbance map (Dubowsky-Torres), θ1 = 0")
+        axes[2].legend(loc="upper right")
     for plan, label in ((flown, "planned"), (fixed, "fixed-base plan")):
         columns = plan.columns
         quat = plan.table[:, columns.index("base_qx") : columns.index("base_qw") + 1]
@@ -211,6 +233,7 @@ def _plot(path: str, flown, fixed) -> None:
     bottom.set_xlabel("t [s]")
     bottom.set_ylabel("joint [rad]")
     bottom.legend()
+    fig.tight_layout()
     _save(fig, path)
 
 
