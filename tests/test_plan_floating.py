@@ -52,8 +52,10 @@ def reflown(robot, t, q, substeps=2):
 def test_panda_reactionless_through_plan_torques_and_view(capsys, tmp_path):
     out_csv, html = tmp_path / "plan.csv", tmp_path / "plan.html"
     code, out, err = run(capsys, "plan", "--base", "floating", "--method", "reactionless", "--robot", "panda",
-                         *SATELLITE, "--goal", ",".join(map(str, GOAL)), "--out", out_csv, "--json")  # fmt: skip
+                         *SATELLITE, "--goal", ",".join(map(str, GOAL)), "--out", out_csv, "--plot", tmp_path / "p.png",
+                         "--json")  # fmt: skip
     assert code == 0, err
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
     data = json.loads(out)
     assert data["captured"] and data["contacts"]["first_contact"] is None
     assert np.radians(data["largest_rotation_deg"]) <= ATTITUDE_BOUND
@@ -101,8 +103,9 @@ def test_min_rotation_on_the_paper_goal_reflown_from_the_written_csv(capsys, tmp
     out_csv = tmp_path / "plan.csv"
     goal = np.array([2.0, 0.8, 0.9])
     code, out, err = run(capsys, "plan", "--base", "floating", "--method", "min-rotation", "--goal", "2.0,0.8,0.9",
-                         "--out", out_csv, "--json")  # fmt: skip
+                         "--out", out_csv, "--plot", tmp_path / "map.png", "--json")  # fmt: skip
     assert code == 0, err
+    assert (tmp_path / "map.png").stat().st_size > 50_000  # three panels, the disturbance map among them
     data = json.loads(out)
     table = np.genfromtxt(out_csv, delimiter=",", names=True)
     robot = load_floating_robot(with_visuals=False)
