@@ -497,7 +497,7 @@ def bench_plan_loops() -> list[str]:
     robot = load_floating_robot(with_visuals=False)
     collision = load_collision_model(robot.path, pin.buildModelFromUrdf(str(robot.path)))
     lines = []
-    for loops in (0, 6, 9, 12, 16, 24):
+    for loops in (0, 6, 9, 12, 16, 24, 32, 40):
         start = time.perf_counter()
         path = min_rotation_path(
             robot, np.array([2.0, 0.8, 0.9]), control_points=4, loops=loops, samples=max(40 * loops, 160),

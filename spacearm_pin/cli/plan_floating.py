@@ -112,7 +112,7 @@ def _min_rotation(args, robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
 
 
 #: The optimiser's settings for ``plan`` (within a minute on two cores for the paper's arm).
-MIN_ROTATION_SETTINGS: dict[str, Any] = {"control_points": 4, "loops": 16, "samples": 640, "max_iterations": 80,
+MIN_ROTATION_SETTINGS: dict[str, Any] = {"control_points": 4, "loops": 40, "samples": 1600, "max_iterations": 80,
                                          "seeds": ["straight, gait +"]}  # fmt: skip
 
 
