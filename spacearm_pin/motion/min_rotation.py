@@ -30,6 +30,8 @@ from ..exceptions import SpacearmError
 from ..model.floating import BASE_NV, FloatingRobot
 from ..model.floating_state import full_configuration
 from ..model.limits import CAPTURE_TOLERANCE
+from .min_rotation_gait import gait_rates, gait_seeds, gait_shapes
+from .min_rotation_grid import JointGrid, exp3_many
 
 #: Segments of the path on which the attitude is integrated during the optimisation.
 PATH_SAMPLES = 96
@@ -132,52 +134,6 @@ class PathAttitude:
         for i in range(1, len(q)):
             out[i] = out[i - 1] @ steps[i - 1]
         return out
-
-
-def exp3_many(turns: np.ndarray) -> np.ndarray:
-    """Rotation matrices (S, 3, 3) of rotation vectors (S, 3) [rad] (Rodrigues)."""
-    angle = np.linalg.norm(turns, axis=1)
-    small = angle < 1e-8
-    safe = np.where(small, 1.0, angle)
-    a = np.where(small, 1.0 - angle**2 / 6.0, np.sin(safe) / safe)
-    b = np.where(small, 0.5 - angle**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
-    x, y, z = turns.T
-    zero = np.zeros_like(x)
-    skew = np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2)
-    return np.eye(3) + a[:, None, None] * skew + b[:, None, None] * (skew @ skew)
-
-
-class JointGrid:
-    """A function of the joints tabulated over their ranges and interpolated (cubic B-splines, ``scipy.ndimage``).
-
-    For the optimiser's many evaluations (the coupling ``K``, the clearance); the path found is
-    re-scored with Pinocchio itself.
-
-    Args:
-        function: ``f(q (n,)) -> array`` of a fixed shape.
-        lower, upper: the joint ranges [rad], shape (n,), finite.
-        points: grid points per joint.
-    """
-
-    def __init__(self, function, lower: np.ndarray, upper: np.ndarray, points: int = 25):
-        from scipy.ndimage import spline_filter
-
-        n = len(lower)
-        self.lower, self.step = np.asarray(lower, float), (np.asarray(upper, float) - lower) / (points - 1)
-        axes = [np.linspace(lo, hi, points) for lo, hi in zip(lower, upper, strict=True)]
-        grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, n)
-        values = np.array([np.asarray(function(q), float) for q in grid])
-        self.shape = values.shape[1:]
-        table = values.reshape(*([points] * n), -1)
-        self.coefficients = [spline_filter(table[..., c], order=3, mode="nearest") for c in range(table.shape[-1])]
-
-    def __call__(self, q: np.ndarray) -> np.ndarray:
-        """The interpolated values at joint positions ``q`` (M, n), shape (M, *shape)."""
-        from scipy.ndimage import map_coordinates
-
-        where = ((q - self.lower) / self.step).T
-        values = [map_coordinates(c, where, order=3, mode="nearest", prefilter=False) for c in self.coefficients]
-        return np.stack(values, -1).reshape(len(q), *self.shape)
 
 
 def rotation_angles(rotations: np.ndarray) -> np.ndarray:
@@ -397,39 +353,3 @@ def rescored(path: MinRotationPath, attitude: PathAttitude, goal: np.ndarray, sa
     path.largest_rad, path.final_rad = float(np.max(angles)), float(angles[-1])
     path.miss_m = float(np.linalg.norm(attitude.inertial_frame(path.qf, rotations[-1]) - goal))
     return path
-
-
-def gait_shapes(loops: int, s: np.ndarray) -> np.ndarray:
-    """The gait's basis (S, 2) at ``s`` (S,): ``w(s) sin(2πLs)``, ``w(s) cos(2πLs)``; (S, 0) without loops."""
-    if not loops:
-        return np.zeros((len(s), 0))
-    window = gait_window(s)[0]
-    return np.stack([window * np.sin(2 * np.pi * loops * s), window * np.cos(2 * np.pi * loops * s)], axis=1)
-
-
-def gait_seeds(n: int, loops: int) -> dict[str, np.ndarray]:
-    """Starting gait amplitudes (2, n) [rad] by name: a small first joint in quadrature with the others."""
-    if not loops:
-        return {"": np.zeros((0, n))}
-    out = {}
-    for sign in (1.0, -1.0):
-        gait = np.zeros((2, n))
-        gait[0, 0] = 0.05
-        gait[1, 1:] = sign * np.linspace(-0.3, 1.0, n - 1) if n > 2 else sign
-        out[f"gait {'+' if sign > 0 else '-'}"] = gait
-    return out
-
-
-def gait_rates(loops: int, s: np.ndarray) -> np.ndarray:
-    """``d/ds`` of :func:`gait_shapes` (S, 2)."""
-    if not loops:
-        return np.zeros((len(s), 0))
-    w, dw = gait_window(s)
-    a, c = 2 * np.pi * loops * s, 2 * np.pi * loops
-    return np.stack([dw * np.sin(a) + w * c * np.cos(a), dw * np.cos(a) - w * c * np.sin(a)], axis=1)
-
-
-def gait_window(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The gait's envelope ``w = 1 - cos⁸(πs)`` (0 with zero slope at the ends, flat between) and ``dw/ds``."""
-    c = np.cos(np.pi * s)
-    return 1.0 - c**8, 8.0 * np.pi * c**7 * np.sin(np.pi * s)
