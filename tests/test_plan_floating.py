@@ -83,7 +83,7 @@ def test_panda_reactionless_through_plan_torques_and_view(capsys, tmp_path):
     ("argv", "words"),
     [
         (("--method", "min-rotation", "--goal", "2,0.8,0.9"), "--base floating"),
-        (("--method", "smooth", "--goal", "2,0.8,0.9"), "--start"),
+        (("--method", "smooth", "--goal", "2,0.8,0.9"), "--out is for --base floating"),
         (("--method", "smooth", "--base", "floating", "--goal", "2,0.8,0.9"), "reactionless or min-rotation"),
         (("--method", "reactionless", "--base", "floating", "--goal", "2,0.8,0.9"), "at least 6"),
         (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8"), "--goal"),

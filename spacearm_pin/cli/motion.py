@@ -217,13 +217,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
         from .plan_floating import plan_floating
 
         return plan_floating(args)
-    if args.start is None or args.out or args.plot or any(
-        getattr(args, name) is not None for name in ("base_mass", "base_inertia", "base_com")
-    ):
-        raise UsageError(
-            "--start is needed, and --out, --plot and the satellite options are for --base floating "
-            "(--method reactionless or min-rotation)"
-        )
+    given = (("--out", args.out), ("--plot", args.plot), ("--base-mass", args.base_mass),
+             ("--base-inertia", args.base_inertia), ("--base-com", args.base_com))  # fmt: skip
+    floating_only = [option for option, value in given if value]
+    if floating_only:
+        raise UsageError(f"{floating_only[0]} is for --base floating (--method reactionless or min-rotation)")
+    if args.start is None:
+        raise UsageError(f"--method {args.method} needs --start X,Y,Z (the base frame)")
     _check_plan_options(args)
     start = np.array(parse_vector(args.start, length=3, name="--start"))
     goal = np.array(parse_vector(args.goal, length=3, name="--goal"))
