@@ -217,6 +217,17 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from ..finite import check_finite, quiet_floating_point
     from ..motion.planners import bisection_plan, linear_plan, linear_points_count, smooth_plan
 
+    if args.method in ("reactionless", "min-rotation") or args.base == "floating":
+        from .plan_floating import plan_floating
+
+        return plan_floating(args)
+    given = (("--out", args.out), ("--plot", args.plot), ("--base-mass", args.base_mass),
+             ("--base-inertia", args.base_inertia), ("--base-com", args.base_com))  # fmt: skip
+    floating_only = [option for option, value in given if value]
+    if floating_only:
+        raise UsageError(f"{floating_only[0]} is for --base floating (--method reactionless or min-rotation)")
+    if args.start is None:
+        raise UsageError(f"--method {args.method} needs --start X,Y,Z (the base frame)")
     _check_plan_options(args)
     start = np.array(parse_vector(args.start, length=3, name="--start"))
     goal = np.array(parse_vector(args.goal, length=3, name="--goal"))
@@ -296,7 +307,11 @@ def cmd_torques(args: argparse.Namespace) -> int:
     check_outputs({"--out": args.out, "--plot": args.plot}, inputs=[args.waypoints, urdf])
     progress.configure(not args.json, "spacearm torques")  # a bar over the rows on a terminal
     robot = motion_robot(args)
-    waypoints = read_waypoints(args.waypoints, robot.joint_names, robot.model.nv)
+    from .plan_floating import profile_waypoints  # a written profile (plan --out, torques --out) as it is
+
+    waypoints = profile_waypoints(args.waypoints, robot.model.nv) or read_waypoints(
+        args.waypoints, robot.joint_names, robot.model.nv
+    )
     if args.speed is not None and waypoints.times is not None:
         raise UsageError(
             f"--speed times waypoints without times, and {waypoints.path.name} has a t column: leave one out"
