@@ -5,8 +5,10 @@
   base twist that makes the total momentum zero.
 * :func:`base_reaction`: the satellite's motion while the joints follow a given trajectory
   (torque profiles): its twist is the one of zero momentum, ``v_b = -H_b^-1 H_bm qd``; its
-  orientation is integrated along the motion (path-dependent: ``solve_ivp`` on the attitude
-  quaternion, error-controlled) and its position follows from the fixed centre of mass.
+  orientation is integrated along the motion (path-dependent): the rate is known at every row, so
+  a fourth-order Magnus step per row (:func:`magnus_attitudes`, error-estimated; ``solve_ivp`` on
+  the attitude quaternion, error-controlled, where the estimate is above
+  :data:`MAGNUS_TOLERANCE`), and its position follows from the fixed centre of mass.
 
 The inertial frame coincides with base_link at t = 0. Columns of the tables (CSV):
 ``base_x,base_y,base_z`` (base_link origin [m]), ``base_qx,base_qy,base_qz,base_qw`` (its
@@ -45,6 +47,16 @@ from .simulate import RangeEvent, event_dicts
 BASE_COLUMNS = list(columns.BASE_COLUMNS)
 #: Tolerances of the attitude integration of :func:`base_reaction` (``solve_ivp``, RK45).
 ATTITUDE_RTOL, ATTITUDE_ATOL = 1e-10, 1e-12
+#: Largest sum [rad] over a block of rows of the Magnus steps' error estimates
+#: (:func:`magnus_attitudes`); above it, or with fewer than :data:`MAGNUS_MIN_POINTS` rows, the
+#: block's attitude goes through ``solve_ivp``.
+MAGNUS_TOLERANCE = 1e-11
+#: Largest rotation [rad] of one Magnus step (the method's truncation stays far below rounding).
+MAGNUS_MAX_STEP = 0.05
+#: Fewest rows (with the previous block's last ones) for the cubic interpolation of the rate.
+MAGNUS_MIN_POINTS = 5
+#: Rows of the previous block kept for the interpolation across the blocks' seam.
+MAGNUS_HISTORY = 3
 #: Floor [kg m/s, kg m^2/s] of the momentum scale the drift is relative to.
 MOMENTUM_FLOOR = 1e-9
 
@@ -266,6 +278,100 @@ def simulate_floating(
     )  # fmt: skip
 
 
+def quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Hamilton products ``p * q`` of quaternions ``(qx, qy, qz, qw)``, shapes (..., 4) -> (..., 4)."""
+    pv, pw, qv, qw = p[..., :3], p[..., 3:], q[..., :3], q[..., 3:]
+    return np.concatenate([pw * qv + qw * pv + np.cross(pv, qv), pw * qw - np.sum(pv * qv, axis=-1, keepdims=True)], axis=-1)
+
+
+def _gauss_values(times: np.ndarray, omega: np.ndarray, start: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """The cubic through rows ``start .. start + 3`` of ``(times, omega)`` at ``nodes`` (2, K), shape (2, K, 3)."""
+    window = start[:, None] + np.arange(4)  # (K, 4)
+    tw = times[window]
+    weights = np.ones((2, len(start), 4))
+    for j in range(4):
+        for i in range(4):
+            if i != j:
+                weights[..., j] *= (nodes - tw[None, :, i]) / (tw[:, j] - tw[:, i])[None]
+    return np.einsum("gkj,kjd->gkd", weights, omega[window])
+
+
+def magnus_steps(times: np.ndarray, omega: np.ndarray, first: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation vectors [rad] of the steps ``times[k] -> times[k + 1]``, ``k >= first``, from a known body rate.
+
+    The attitude equation ``R' = R [omega]x`` with ``omega(t)`` known at the rows: fourth-order
+    Magnus with two Gauss points, ``theta = h/2 (w1 + w2) + sqrt(3)/12 h^2 w1 x w2``, ``w1, w2``
+    from the cubic through the four rows around the step (centred where it can be). The error
+    estimate of a step is the difference [rad] from the cubic of the neighbouring window of rows
+    (at the ends, a window that leaves out one of the step's rows: extrapolated, larger).
+
+    Args:
+        times: row times [s], increasing, shape (M,), M >= :data:`MAGNUS_MIN_POINTS`.
+        omega: the body's angular velocity [rad/s] in its own axes at them, shape (M, 3).
+        first: the first step.
+
+    Returns:
+        The steps' rotation vectors (M - 1 - first, 3) in the body's axes at each step's start,
+        and their error estimates [rad], shape (M - 1 - first,).
+    """
+    m = len(times)
+    k = np.arange(first, m - 1)
+    h = times[k + 1] - times[k]
+    mid, half_gap = 0.5 * (times[k] + times[k + 1]), h * (np.sqrt(3.0) / 6.0)
+    nodes = np.stack([mid - half_gap, mid + half_gap])
+    centred = np.clip(k - 1, 0, m - 4)  # the window of rows k - 1 .. k + 2, moved in at the ends
+    other = np.where(centred + 1 <= np.minimum(k, m - 4), centred + 1, centred - 1)  # the neighbouring window
+    other = np.where(other < 0, 1, other)  # step 0: rows 1 .. 4 (extrapolated, a larger estimate)
+    w1, w2 = _gauss_values(times, omega, centred, nodes)
+    theta = 0.5 * h[:, None] * (w1 + w2) + (np.sqrt(3.0) / 12.0) * (h * h)[:, None] * np.cross(w1, w2)
+    o1, o2 = _gauss_values(times, omega, other, nodes)
+    estimate = np.linalg.norm(0.5 * h[:, None] * (o1 + o2 - w1 - w2), axis=1)
+    return theta, estimate
+
+
+def quaternions_of_steps(quat0: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Attitudes (K + 1, 4) from ``quat0`` (4,) turned by the body-axes rotation vectors ``theta`` (K, 3) in turn.
+
+    ``q_{k+1} = q_k * exp(theta_k / 2)``; the running products by a prefix scan (log2 K batched
+    products; rounding grows with log K, not K), normalised.
+    """
+    angle = np.linalg.norm(theta, axis=1, keepdims=True)
+    scan = np.empty((len(theta) + 1, 4))
+    scan[0] = quat0
+    scan[1:, :3] = 0.5 * np.sinc(angle / (2.0 * np.pi)) * theta  # sin(a/2)/a theta
+    scan[1:, 3:] = np.cos(0.5 * angle)
+    shift = 1
+    while shift < len(scan):
+        scan[shift:] = quaternion_product(scan[:-shift], scan[shift:])
+        shift *= 2
+    return scan / np.linalg.norm(scan, axis=1, keepdims=True)
+
+
+def magnus_attitudes(
+    times: np.ndarray, omega: np.ndarray, quat0: np.ndarray, first: int = 0
+) -> tuple[np.ndarray, float] | None:
+    """Attitudes at ``times[first:]`` from ``quat0`` at ``times[first]``, or ``None`` where it cannot vouch for them.
+
+    Args:
+        times: row times [s], increasing, shape (M,) (rows before ``first``: the previous block's).
+        omega: the body's angular velocity [rad/s] in its own axes at them, shape (M, 3).
+        quat0: the attitude ``(qx, qy, qz, qw)`` at ``times[first]``.
+        first: the row the integration starts from.
+
+    Returns:
+        Unit quaternions (M - first, 4) and the sum of the steps' error estimates [rad]; ``None``
+        with fewer than :data:`MAGNUS_MIN_POINTS` rows, a step turning more than
+        :data:`MAGNUS_MAX_STEP` or estimates summing above :data:`MAGNUS_TOLERANCE`.
+    """
+    if len(times) < MAGNUS_MIN_POINTS or not np.all(np.diff(times) > 0):
+        return None
+    theta, estimate = magnus_steps(times, omega, first)
+    total = float(np.sum(estimate))
+    if not (total <= MAGNUS_TOLERANCE and np.all(np.linalg.norm(theta, axis=1) <= MAGNUS_MAX_STEP)):
+        return None
+    return quaternions_of_steps(np.asarray(quat0, dtype=float), theta), total
+
+
 def attitude_rate(quat: np.ndarray, omega_local: np.ndarray) -> np.ndarray:
     """``d quat / dt`` (4,) of an attitude quaternion (normalised first) turning at ``omega_local`` [rad/s]."""
     return np.array(quaternion_rate((quat / np.linalg.norm(quat)).tolist(), omega_local.tolist()))
@@ -302,6 +408,10 @@ class BaseReaction:
         self.max_momentum = 0.0
         self.evaluations = 0
         self._rate = BaseRate(robot)
+        #: The last rows' times [s] (<= MAGNUS_HISTORY) and body rates [rad/s] (the Magnus steps' seam).
+        self._history = (np.zeros(0), np.zeros((0, 3)))
+        #: Blocks whose attitude went through ``solve_ivp`` (the Magnus estimate above its tolerance).
+        self.ivp_blocks = 0
         #: The followed frame's orientations in the inertial frame at the last block's rows, (N, 3, 3).
         self.rotations = np.zeros((0, 3, 3))
 
@@ -310,8 +420,28 @@ class BaseReaction:
         q, qd = self.joint_motion(np.array([t]))
         return self._rate(q[0], qd[0])
 
-    def _attitudes(self, t: np.ndarray) -> np.ndarray:
-        """Unit attitude quaternions (N, 4) at the rows ``t`` [s], integrated on from the last block."""
+    def _attitudes(self, t: np.ndarray, omega: np.ndarray | None = None) -> np.ndarray:
+        """Unit attitude quaternions (N, 4) at the rows ``t`` [s], integrated on from the last block.
+
+        With the body rates ``omega`` (N, 3) [rad/s] at the rows: Magnus steps on the rows
+        (:func:`magnus_attitudes`) where their estimate vouches for them, else ``solve_ivp``.
+        """
+        if omega is not None:
+            t = np.asarray(t, dtype=float)
+            before_t, before_w = self._history
+            times, rates = np.concatenate([before_t, t]), np.concatenate([before_w, omega])
+            first = max(len(before_t) - 1, 0)
+            found = magnus_attitudes(times, rates, self.quat, first) if self.t is None or len(before_t) else None
+            self._history = (times[-MAGNUS_HISTORY:].copy(), rates[-MAGNUS_HISTORY:].copy())
+            if found is not None:
+                quats = found[0][1:] if len(before_t) else found[0]
+                self.quat, self.t = quats[-1].copy(), float(t[-1])
+                return quats
+            self.ivp_blocks += 1
+        return self._attitudes_ivp(t)
+
+    def _attitudes_ivp(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`_attitudes` by ``solve_ivp`` (RK45, :data:`ATTITUDE_RTOL`) on the rate ``f(q(t), qd(t))``."""
         from scipy.integrate import solve_ivp
 
         quats = np.empty((len(t), 4))
@@ -340,8 +470,8 @@ class BaseReaction:
         """:meth:`advance`, and the followed frame's speed [m/s] in the inertial frame, shape (N,)."""
         robot = self.robot
         model, data, fid = robot.model, robot.data, robot.frame_id(self.frame)
-        quats = self._attitudes(t)
         twist_local, com_local = self.dynamics.base_motion(q, qd)
+        quats = self._attitudes(t, twist_local[:, 3:])
         rotations = quaternion_matrix(quats)
         com_turned = np.einsum("nij,nj->ni", rotations, com_local)  # with the base_link origin at the inertial origin
         if self.com0 is None:
@@ -399,8 +529,8 @@ class BaseReaction:
             Rows of :data:`BASE_COLUMNS` then ``x,y,z``, shape (N, 16), and the frame's speed [m/s] (N,).
         """
         robot = self.robot
-        quats = self._attitudes(t)
         twist_local, com_local = self.dynamics.base_motion(q, qd)
+        quats = self._attitudes(t, twist_local[:, 3:])
         rotations = quaternion_matrix(quats)
         com_turned = np.einsum("nij,nj->ni", rotations, com_local)
         if self.com0 is None:
