@@ -281,7 +281,8 @@ def simulate_floating(
 def quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton products ``p * q`` of quaternions ``(qx, qy, qz, qw)``, shapes (..., 4) -> (..., 4)."""
     pv, pw, qv, qw = p[..., :3], p[..., 3:], q[..., :3], q[..., 3:]
-    return np.concatenate([pw * qv + qw * pv + np.cross(pv, qv), pw * qw - np.sum(pv * qv, axis=-1, keepdims=True)], axis=-1)
+    scalar = pw * qw - np.sum(pv * qv, axis=-1, keepdims=True)
+    return np.concatenate([pw * qv + qw * pv + np.cross(pv, qv), scalar], axis=-1)
 
 
 def _gauss_values(times: np.ndarray, omega: np.ndarray, start: np.ndarray, nodes: np.ndarray) -> np.ndarray:
