@@ -278,23 +278,29 @@ def simulate_floating(
     )  # fmt: skip
 
 
-def quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton products ``p * q`` of quaternions ``(qx, qy, qz, qw)``, shapes (..., 4) -> (..., 4)."""
-    pv, pw, qv, qw = p[..., :3], p[..., 3:], q[..., :3], q[..., 3:]
-    scalar = pw * qw - np.sum(pv * qv, axis=-1, keepdims=True)
-    return np.concatenate([pw * qv + qw * pv + np.cross(pv, qv), scalar], axis=-1)
+def quaternion_product(p: np.ndarray, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Hamilton products ``p * q`` of quaternions ``(qx, qy, qz, qw)``, shapes (N, 4) -> (N, 4) (into ``out``)."""
+    x1, y1, z1, w1 = p.T
+    x2, y2, z2, w2 = q.T
+    result = np.empty((len(p), 4)) if out is None else out
+    result[:, 0] = w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2
+    result[:, 1] = w1 * y2 + y1 * w2 + z1 * x2 - x1 * z2
+    result[:, 2] = w1 * z2 + z1 * w2 + x1 * y2 - y1 * x2
+    result[:, 3] = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
+    return result
 
 
 def _gauss_values(times: np.ndarray, omega: np.ndarray, start: np.ndarray, nodes: np.ndarray) -> np.ndarray:
     """The cubic through rows ``start .. start + 3`` of ``(times, omega)`` at ``nodes`` (2, K), shape (2, K, 3)."""
-    window = start[:, None] + np.arange(4)  # (K, 4)
-    tw = times[window]
-    weights = np.ones((2, len(start), 4))
+    tw = np.stack([times[start + j] for j in range(4)])  # (4, K)
+    values = np.zeros((2, len(start), 3))
     for j in range(4):
+        weight = np.ones_like(nodes)
         for i in range(4):
             if i != j:
-                weights[..., j] *= (nodes - tw[None, :, i]) / (tw[:, j] - tw[:, i])[None]
-    return np.einsum("gkj,kjd->gkd", weights, omega[window])
+                weight *= (nodes - tw[i]) / (tw[j] - tw[i])
+        values += weight[..., None] * omega[start + j]
+    return values
 
 
 def magnus_steps(times: np.ndarray, omega: np.ndarray, first: int) -> tuple[np.ndarray, np.ndarray]:
@@ -343,7 +349,7 @@ def quaternions_of_steps(quat0: np.ndarray, theta: np.ndarray) -> np.ndarray:
     scan[1:, 3:] = np.cos(0.5 * angle)
     shift = 1
     while shift < len(scan):
-        scan[shift:] = quaternion_product(scan[:-shift], scan[shift:])
+        scan[shift:] = quaternion_product(scan[:-shift], scan[shift:])  # reads the old rows before writing
         shift *= 2
     return scan / np.linalg.norm(scan, axis=1, keepdims=True)
 
