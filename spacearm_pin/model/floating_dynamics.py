@@ -36,40 +36,15 @@ def spatial_inertia_inverse(mass: np.ndarray, skew: np.ndarray, inertia: np.ndar
         skew: ``[c]x`` of the centres of mass [m], shape (N, 3, 3).
         inertia: rotational inertias about the centres of mass [kg m^2], shape (N, 3, 3).
     """
-    k = symmetric_inverse(inertia)
+    rows = [inertia[:, 0], inertia[:, 1], inertia[:, 2]]
+    adjugate = np.stack([_cross(rows[1], rows[2]), _cross(rows[2], rows[0]), _cross(rows[0], rows[1])], 1)
+    k = adjugate / np.einsum("ni,ni->n", rows[0], adjugate[:, 0])[:, None, None]
     skew_k = skew @ k
     out = np.empty((len(mass), BASE_NV, BASE_NV))
     out[:, :3, :3] = np.eye(3) / mass[:, None, None] - skew_k @ skew
     out[:, :3, 3:] = skew_k
     out[:, 3:, :3] = np.swapaxes(skew_k, 1, 2)  # -K C = (C K)^T: K symmetric, C skew
     out[:, 3:, 3:] = k
-    return out
-
-
-def symmetric_inverse(inertia: np.ndarray) -> np.ndarray:
-    """Inverses (N, 3, 3) of symmetric 3x3 matrices (N, 3, 3) from their adjugates (cheaper than LAPACK on stacks)."""
-    rows = [inertia[:, 0], inertia[:, 1], inertia[:, 2]]
-    adjugate = np.stack([_cross(rows[1], rows[2]), _cross(rows[2], rows[0]), _cross(rows[0], rows[1])], 1)
-    return adjugate / np.einsum("ni,ni->n", rows[0], adjugate[:, 0])[:, None, None]
-
-
-def spatial_inertia_solve(mass: np.ndarray, lever: np.ndarray, k: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-    """``Y^-1 w`` (N, 6) for rigid bodies' spatial inertias ``Y`` and wrenches ``w = [f, n]`` (N, 6), in closed form.
-
-    ``omega = K (n - c x f)``, ``v = f / m + c x omega`` (the rows of :func:`spatial_inertia_inverse`
-    applied to ``w``, without building the 6x6 inverses).
-
-    Args:
-        mass: masses [kg], shape (N,).
-        lever: centres of mass [m], shape (N, 3).
-        k: ``I_C^-1`` [1/(kg m^2)], shape (N, 3, 3).
-        wrench: force [N] and torque [N m] (or linear and angular momentum), shape (N, 6).
-    """
-    force = wrench[:, :3]
-    omega = np.einsum("nij,nj->ni", k, wrench[:, 3:] - _cross(lever, force))
-    out = np.empty_like(wrench)
-    out[:, :3] = force / mass[:, None] + _cross(lever, omega)
-    out[:, 3:] = omega
     return out
 
 

@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .floating import BASE_NV, FloatingRobot
-from .floating_dynamics import spatial_inertia_inverse, spatial_inertia_solve, symmetric_inverse
+from .floating_dynamics import spatial_inertia_inverse
 from .floating_state import full_configuration
 
 #: Above this ``m |c|^2 / lambda_min(I_C)`` of the whole system (its mass, its CoM's distance from
@@ -115,37 +115,25 @@ class ReducedInverseDynamics:
     ) -> tuple[Any, ...]:
         """``(tau, v_b, a_b)``; with ``with_inertia``, ``(tau, v_b, None, H*)`` (H* of shape (N, n, n)).
 
-        ``v_b = -H_b^-1 (H_bm qd)``, ``a_b = -H_b^-1 f_b`` (``H_b^-1`` applied in closed form,
-        :func:`~.floating_dynamics.spatial_inertia_solve`), ``tau = f_m + H_bm^T a_b`` and
-        ``H* = H_mm - H_bm^T S`` with ``S = H_b^-1 H_bm`` (N, 6, n).
+        With ``S = H_b^-1 H_bm`` (N, 6, n): ``v_b = -S qd``, ``a_b = -H_b^-1 f_b``,
+        ``tau = f_m - S^T f_b`` (``H_b`` is symmetric) and ``H* = H_mm - H_bm^T S``.
         """
-        blocks = self._blocks(q)
-        q_full, mass, masses, lever, _, _, k = blocks
+        q_full, mass, h_b_inv, solved = self._blocks(q)
         n_states, nv = mass.shape[:2]
-        h_bm = mass[:, :BASE_NV, BASE_NV:]
-        v_b = -spatial_inertia_solve(masses, lever, k, np.einsum("nij,nj->ni", h_bm, qd))
+        v_b = -np.einsum("nij,nj->ni", solved, qd)
         v_full = np.ascontiguousarray(np.concatenate([v_b, qd], axis=1).T)
         a_full = np.zeros((nv, n_states))
         a_full[BASE_NV:] = qdd.T
         forces = np.empty((nv, n_states))
         pin.rneaInParallel(self.jobs, self.pool, np.ascontiguousarray(q_full.T), v_full, a_full, forces)
-        a_b = -spatial_inertia_solve(masses, lever, k, np.ascontiguousarray(forces[:BASE_NV].T))
-        tau = forces[BASE_NV:].T + np.einsum("nij,ni->nj", h_bm, a_b)
+        f_b = forces[:BASE_NV].T
+        tau = forces[BASE_NV:].T - np.einsum("nij,ni->nj", solved, f_b)
         if not with_inertia:
-            return tau, v_b, a_b
-        return tau, v_b, None, _reduced_inertia(mass, self._solved(blocks))
-
-    @staticmethod
-    def _solved(blocks: tuple[np.ndarray, ...]) -> np.ndarray:
-        """``S = H_b^-1 H_bm`` (N, 6, n) from the blocks of :meth:`_blocks`."""
-        _, mass, masses, _, skew, inertias, _ = blocks
-        return spatial_inertia_inverse(masses, skew, inertias) @ mass[:, :BASE_NV, BASE_NV:]
+            return tau, v_b, -np.einsum("nij,nj->ni", h_b_inv, f_b)
+        return tau, v_b, None, _reduced_inertia(mass, solved)
 
     def _blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles) and the system's parts.
-
-        The parts: mass [kg] (N,), CoM [m] in base_link (N, 3), its ``[c]x`` (N, 3, 3), ``I_C``
-        [kg m^2] (N, 3, 3) and ``I_C^-1`` (N, 3, 3): ``H_b^-1`` in closed form.
+        """Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), ``H_b^-1``, ``H_b^-1 H_bm``.
 
         Computed once per chunk of configurations: a second call with the same ``q`` (the base's
         reaction after the torques of the same rows) returns the same arrays (read-only).
@@ -177,8 +165,8 @@ class ReducedInverseDynamics:
             masses = mass[:, 0, 0]
             skew = -mass[:, 0:3, 3:6] / masses[:, None, None]
             inertias = mass[:, 3 + _UPPER_ROW, 3 + _UPPER_COL] + masses[:, None, None] * skew @ skew
-        lever = np.stack([skew[:, 2, 1], skew[:, 0, 2], skew[:, 1, 0]], axis=1)
-        return q_full, mass, masses, lever, skew, inertias, symmetric_inverse(inertias)
+        h_b_inv = spatial_inertia_inverse(masses, skew, inertias)
+        return q_full, mass, h_b_inv, h_b_inv @ mass[:, :BASE_NV, BASE_NV:]
 
     def base_motion(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The base's twist at zero momentum and the system's CoM, both in base_link axes, for N states.
@@ -190,24 +178,21 @@ class ReducedInverseDynamics:
         Returns:
             ``twist``: velocity [m/s] of the base_link origin and angular velocity [rad/s],
             base_link axes, shape (N, 6) (``-H_b^-1 H_bm qd``); ``com``: the system's centre of
-            mass [m] in the base_link frame, shape (N, 3) (of the composite inertia, :meth:`_blocks`).
+            mass [m] in the base_link frame, shape (N, 3) (read from ``H_b``).
         """
         q, qd = np.atleast_2d(np.asarray(q, dtype=float)), np.atleast_2d(np.asarray(qd, dtype=float))
         twists, coms = [np.zeros((0, BASE_NV))], [np.zeros((0, 3))]
         for i in range(0, len(q), CHUNK):
-            _, mass, masses, lever, _, _, k = self._blocks(q[i : i + CHUNK])
-            momentum = np.einsum("nij,nj->ni", mass[:, :BASE_NV, BASE_NV:], qd[i : i + CHUNK])
-            twists.append(-spatial_inertia_solve(masses, lever, k, momentum))
-            coms.append(lever)
+            _, mass, _, solved = self._blocks(q[i : i + CHUNK])
+            twists.append(-np.einsum("nij,nj->ni", solved, qd[i : i + CHUNK]))
+            skew = -mass[:, 0:3, 3:6] / mass[:, :1, :1]  # [c]x
+            coms.append(np.stack([skew[:, 2, 1], skew[:, 0, 2], skew[:, 1, 0]], axis=1))
         return np.concatenate(twists), np.concatenate(coms)
 
     def generalized_inertias(self, q: np.ndarray) -> np.ndarray:
         """Generalized inertia matrices ``H*(q)`` [SI] of N configurations (N, n) [rad or m], shape (N, n, n)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
-        parts = []
-        for i in range(0, len(q), CHUNK):
-            blocks = self._blocks(q[i : i + CHUNK])
-            parts.append(_reduced_inertia(blocks[1], self._solved(blocks)))
+        parts = [_reduced_inertia(*self._blocks(q[i : i + CHUNK])[1::2]) for i in range(0, len(q), CHUNK)]
         return np.concatenate(parts) if parts else np.zeros((0, self.robot.n, self.robot.n))
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
