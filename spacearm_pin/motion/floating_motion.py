@@ -57,6 +57,11 @@ MAGNUS_MAX_STEP = 0.05
 MAGNUS_MIN_POINTS = 5
 #: Rows of the previous block kept for the interpolation across the blocks' seam.
 MAGNUS_HISTORY = 3
+#: Threads of the batched RNEA of a floating-base profile (:class:`FloatingProfile`). One: its
+#: time goes to the serial per-row CRBA loop, during which an idle OpenMP worker of the
+#: thread pool spins; with 2 threads the 60 s, 1 kHz profile took about 1.2 s of CPU and 1.9-2.4 s
+#: of wall time, with one 0.8-0.9 s and 1.5-1.6 s (a loaded 2-core machine, issue 21b).
+PROFILE_JOBS = 1
 #: Floor [kg m/s, kg m^2/s] of the momentum scale the drift is relative to.
 MOMENTUM_FLOOR = 1e-9
 
@@ -581,7 +586,8 @@ class FloatingProfile:
         robot: the floating robot (the same URDF as the plan's).
         joint_motion: the plan's joint trajectory at any times, ``f(t) -> (q, qd)``.
         frame: the followed frame.
-        jobs: threads for the batched RNEA.
+        jobs: threads asked for the batched RNEA; the reduced dynamics run on
+            :data:`PROFILE_JOBS` whatever it is (see there).
         kin: the frame's fixed-base kinematics (of the same URDF and frame): the rows without a loop
             over them (:meth:`BaseReaction.advance_batched`); ``None``: Pinocchio row by row.
     """
@@ -600,7 +606,7 @@ class FloatingProfile:
 
         self.robot = robot
         self.frame = frame
-        self.dynamics = ReducedInverseDynamics(robot, jobs)
+        self.dynamics = ReducedInverseDynamics(robot, PROFILE_JOBS)
         self.reaction = BaseReaction(robot, joint_motion, frame, self.dynamics)
         self.kin = kin
         self.max_rotation = 0.0
