@@ -162,6 +162,7 @@ _ELSEWHERE = {
     "SymbolicModelError": "verify.sympy_model",
     "DeriveLimitError": "symbolic.derive",
     "DeriveBugError": "symbolic.derive",
+    "FloatingLimitError": "symbolic.floating",
 }
 
 

@@ -447,7 +447,8 @@ def test_out_to_stdout_redirected_to_a_file_keeps_both_the_profile_and_the_summa
     width = lines[0].count(",")
     rows = [line for line in lines[1:] if line.count(",") == width]
     assert len(rows) >= 2 and lines[1 : 1 + len(rows)] == rows  # the profile whole, right after its header
-    assert lines[-1].startswith("all limits met")  # and the summary after it
+    assert lines[-2].startswith("all limits met")  # and the summary after it,
+    assert lines[-1].startswith("contacts: none")  # its contact line last
 
 
 def test_stale_cleanup_removes_only_this_outputs_own_temporary_files(tmp_path):

@@ -391,6 +391,7 @@ README_VERDICTS = {
     "3.3-bisection-better": "confirmed with caveats",
     "ours-smooth": "confirmed",
     "fixed-base": "refuted",
+    "contacts": "confirmed",
 }
 
 
