@@ -122,7 +122,9 @@ def test_sighup_stops_it_cleanly_and_each_bad_message_was_one_line(server):
     """Runs last: stop the module's server and read what it printed."""
     code, _, err = interrupt(server["proc"], signal.SIGHUP)
     assert code == 0 and "Traceback" not in err, err
-    lines = err.splitlines()
+    contact = [line for line in err.splitlines() if line.startswith("CONTACT: ")]
+    assert len(contact) == 1 and "link2" in contact[0], err  # the demo's motion enters the satellite (README)
+    lines = [line for line in err.splitlines() if not line.startswith("CONTACT: ")]
     assert lines[0] == "serving on 127.0.0.1 only; Ctrl-C to stop" and lines[-1] == "stopped", lines
     ignored = [line for line in lines if line.startswith("spacearm view: ignored")]
     assert len(ignored) == len(BAD_MESSAGES) and len(lines) == len(ignored) + 2, lines
