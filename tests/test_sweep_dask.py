@@ -75,17 +75,16 @@ def _kill_when_parts_appear(parts: Path, pids: list[int], count: int, killed: li
 
 
 def test_a_worker_killed_mid_sweep_the_sweep_completes(tmp_path, capsys, monkeypatch):
-    from distributed import Client, LocalCluster
+    from distributed import LocalCluster
 
     spec = _spec(tmp_path)
     serial = _in_process(tmp_path, spec, monkeypatch)
-    with (
-        LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        pids = list(client.run(os.getpid).values())
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        # the workers' processes from their nannies: no second Client in this process beside the sweep's
+        # (two clients on two event loops of one process can fail to gather a rescheduled result)
+        pids = [nanny.process.pid for nanny in cluster.workers.values()]
         assert len(pids) == 2
         killed: list[int] = []
         out = tmp_path / "dask.parquet"
