@@ -69,6 +69,17 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the package's version, read from its metadata only when asked (45 ms of every start)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS, help: str | None = None):
+        super().__init__(option_strings, dest=dest, default=argparse.SUPPRESS, nargs=0, help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: Any, values: Any, option_string: Any = None) -> None:
+        print(f"spacearm {_version()}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the ``spacearm`` argument parser with all subcommands."""
     parser = _Parser(
@@ -76,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Pinocchio-based verification toolkit for the 3-DOF space manipulator "
         "of Wang et al. (2019) and any URDF.",
     )
-    parser.add_argument("--version", action="version", version=f"spacearm {_version()}")
+    parser.add_argument("--version", action=_VersionAction, help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     info = sub.add_parser("info", help="describe a URDF: joints, links, totals, inertia checks")
     add_urdf_options(info)
