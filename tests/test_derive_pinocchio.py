@@ -118,3 +118,24 @@ def test_refused_beyond_the_limit():
     with pytest.raises(DeriveLimitError) as info:
         derive(robot)
     assert "7 moving joints" in str(info.value) and "estimated" in str(info.value)
+
+
+
+@pytest.mark.slow
+def test_every_robot_of_example_robot_data_within_the_limit_equals_pinocchio():
+    from spacearm_pin.model.robots import robot_names, robot_urdfs
+
+    seen: dict[object, str] = {}
+    for name in robot_names():
+        seen.setdefault(robot_urdfs()[name], name)
+    checked = []
+    for name in sorted(seen.values()):
+        try:
+            robot = load_robot(find_robot_urdf(name), with_visuals=False)
+        except Exception:  # a robot the toolkit refuses to load: test_verify_sweep's concern
+            continue
+        if 1 <= robot.model.nv <= MAX_DERIVE_DOF:
+            dyn = derive(robot, gravity=(0.0, 0.0, -9.81), numbers=True)
+            _compare(robot, dyn, (0.0, 0.0, -9.81))
+            checked.append(name)
+    assert len(checked) >= 15, checked  # ur3/5/10, the pendulums, kinova, so100, bolt, ... (20 when written)

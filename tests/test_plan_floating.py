@@ -120,3 +120,15 @@ def test_min_rotation_on_the_paper_goal_reflown_from_the_written_csv(capsys, tmp
     assert miss <= 0.05 and abs(miss - data["miss_m"]) <= 2e-3
     assert data["contacts"]["first_contact"] is None
     assert data["largest_rotation_deg"] < data["fixed_base_plan"]["largest_rotation_deg"] / 3
+
+
+def test_a_written_profile_as_waypoints_is_bounded_in_size(tmp_path, capsys, monkeypatch):
+    from spacearm_pin.cli import main, plan_floating
+
+    profile = tmp_path / "p.csv"
+    profile.write_text("t,q1,q2,q3,dq1,dq2,dq3\n0,0,0,0,0,0,0\n1,0.1,0.2,0.3,0,0,0\n")
+    monkeypatch.setattr(plan_floating, "MAX_PROFILE_INPUT_BYTES", 40)
+    code = main(["torques", str(profile)])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert "more than MAX_PROFILE_INPUT_BYTES = 40" in err

@@ -97,6 +97,7 @@ def test_an_error_with_data_in_a_worker_reaches_the_caller_whole():
     """Found by the full-disk test: an OutputError (path, reason) did not unpickle and the pool hung."""
     from spacearm_pin.atomic import OutputError
 
+    before = set(_children(os.getpid()))  # children of earlier tests are not ours
     for jobs in (1, 2):
         with pytest.raises(OutputError) as raised:
             run_tasks([("a", lambda: 1), ("figures", _cannot_write)], jobs=jobs)
@@ -104,10 +105,11 @@ def test_an_error_with_data_in_a_worker_reaches_the_caller_whole():
         assert str(raised.value) == "cannot write 'rep/fig.png': no space left on the device" or "rep/fig.png" in str(
             raised.value
         )
-    assert not _children(os.getpid())
+    assert not set(_children(os.getpid())) - before
 
 
 def test_run_tasks_keeps_the_order_given_with_any_number_of_workers():
+    before = set(_children(os.getpid()))  # children of earlier tests (a session fixture's server) are not ours
     tasks = [(f"part {k}", lambda k=k: (k, os.getpid(), _seeded(k))) for k in range(5)]
     serial = run_tasks(tasks, jobs=1)
     parallel = run_tasks(tasks, jobs=2)
@@ -117,7 +119,7 @@ def test_run_tasks_keeps_the_order_given_with_any_number_of_workers():
     assert os.getpid() not in {r[1] for r in parallel}  # several: in workers
     with pytest.raises(ValueError, match="part 2 failed"):
         run_tasks([("a", lambda: 1), ("b", _fails), ("c", lambda: 3)], jobs=2)
-    assert not _children(os.getpid())  # every worker ended
+    assert not set(_children(os.getpid())) - before  # every worker ended
 
 
 def _children(pid: int) -> list[int]:

@@ -11,6 +11,7 @@ same goal: the straight joint path to the goal's fixed-base IK, timed the same w
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from typing import Any
 
@@ -237,6 +238,11 @@ def _plot(path: str, flown, fixed, arm=None, frame: str | None = None) -> None:
     _save(fig, path)
 
 
+#: Largest written profile taken as waypoints [bytes] (it is read whole: about 700 000 rows of
+#: the arm's floating profile).
+MAX_PROFILE_INPUT_BYTES = 256 * 2**20
+
+
 def profile_waypoints(path: str, nv: int):
     """A written profile (``t,q1..qN,dq1..``, as ``plan --out`` and ``torques --out`` write) as joint waypoints.
 
@@ -250,8 +256,11 @@ def profile_waypoints(path: str, nv: int):
     """
     import numpy as np
 
+    from ..atomic import input_problem
     from ..motion.waypoints import MAX_WAYPOINTS, WaypointError, Waypoints
 
+    if input_problem(path) is not None:  # a FIFO would block here: the waypoint reader says what it is
+        return None
     joints = [f"q{k + 1}" for k in range(nv)]
     try:
         with open(path, encoding="utf-8-sig") as handle:
@@ -260,6 +269,9 @@ def profile_waypoints(path: str, nv: int):
         return None
     if header[: 1 + nv] != ["t", *joints] or "dq1" not in header:
         return None
+    size = os.stat(path).st_size
+    if size > MAX_PROFILE_INPUT_BYTES:
+        raise WaypointError(path, f"{size} bytes, more than MAX_PROFILE_INPUT_BYTES = {MAX_PROFILE_INPUT_BYTES}")
     try:
         table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     except ValueError as exc:
