@@ -520,6 +520,7 @@ def bench_reproduce(repeat: int) -> list[str]:
             f"{REPRODUCE_TARGET:g}x); CPU time of the process and its workers {cpu:.1f} s"
         )
     shutil.rmtree(folder, ignore_errors=True)
+    return lines
 
 
 def bench_plan() -> list[str]:
