@@ -203,3 +203,18 @@ def test_ctrl_c_or_a_kill_stops_a_local_cluster_sweep_and_resume_finishes_it(tmp
         m.setattr(cli_sweep, "_executor", lambda args, todo: InProcess())
         assert main(["sweep", str(spec), "--out", str(out), "--resume", "--json"]) == 0
     assert _key(pq.read_table(out).to_pylist()) == _key(serial)
+
+
+def test_a_local_worker_shares_the_cores_blas_threads_and_runs_no_profiler():
+    """Dask starts workers with one BLAS thread; one worker on this machine gets all the cores' threads."""
+    from spacearm_pin.sweep.engine import cpu_count
+
+    with DaskCluster(workers=1) as cluster:
+        seen = cluster.client.run(
+            lambda: (os.environ.get("OMP_NUM_THREADS"), os.environ.get("OPENBLAS_NUM_THREADS"),
+                     __import__("dask").config.get("distributed.worker.profile.enabled"))
+        )  # fmt: skip
+    assert list(seen.values()) == [(str(cpu_count()), str(cpu_count()), False)]
+    with DaskCluster(workers=cpu_count()) as cluster:
+        seen = cluster.client.run(lambda: os.environ.get("OMP_NUM_THREADS"))
+    assert sorted(seen.values()) == ["1"] * cpu_count()

@@ -369,12 +369,13 @@ def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:
     ]
 
 
-def bench_sweep_scaling(samples: int = 200) -> list[str]:
+def bench_sweep_scaling(samples: int = 200, repeat: int = 3) -> list[str]:
     """``spacearm sweep`` throughput: the sec. 2.2 floating profile, in one process, on 1 and 2 Dask workers.
 
     The sample is ``torques`` of the sec. 2.2 motion (the tool from the zero pose to (2.0, 0.8, 0.9) m
     in 10 s, 100 Hz) with the satellite free, its mass drawn (lognormal around 2500 kg). Throughput
-    excludes the cluster's start-up: the workers import the toolkit before the clock starts.
+    excludes the cluster's start-up: the workers import the toolkit before the clock starts. Each
+    throughput is the best of ``repeat`` passes over the samples (the machine's noise is one-sided).
     """
     import tempfile
     from pathlib import Path
@@ -397,19 +398,28 @@ def bench_sweep_scaling(samples: int = 200) -> list[str]:
         _, _, job, items, _ = prepare(folder / "spec.toml")
         indexed = list(enumerate(items))
         run_sample(job, *indexed[0])  # imports and first use off the clock, as for the workers
-        t0 = time.perf_counter()
-        serial = [run_sample(job, i, s) for i, s in indexed]
-        alone = time.perf_counter() - t0
+        serial: list = []
+
+        def in_process() -> float:
+            t0 = time.perf_counter()
+            serial[:] = [run_sample(job, i, s) for i, s in indexed]
+            return time.perf_counter() - t0
+
+        alone = best(in_process, repeat)
         rates = {}
         for workers in (1, 2):
             rows: list = []
             with DaskCluster(workers=workers) as cluster:
                 cluster.client.run(lambda: __import__("spacearm_pin.sweep.commands"))  # imports off the clock
                 run_chunks(cluster, run_chunk, job, [indexed[:workers]], rows.extend)  # and one sample each
-                rows.clear()
-                t0 = time.perf_counter()
-                run_chunks(cluster, run_chunk, job, chunk_samples(indexed, workers), rows.extend)
-                rates[workers] = samples / (time.perf_counter() - t0)
+
+                def on_dask(rows: list = rows, workers: int = workers, cluster: DaskCluster = cluster) -> float:
+                    rows.clear()
+                    t0 = time.perf_counter()
+                    run_chunks(cluster, run_chunk, job, chunk_samples(indexed, workers), rows.extend)
+                    return time.perf_counter() - t0
+
+                rates[workers] = samples / best(on_dask, repeat)
             same = sorted(rows, key=lambda r: r["sample"]) == serial
             assert same, "the Dask rows differ from the in-process ones"
     base = samples / alone
@@ -600,7 +610,7 @@ def main() -> None:
     if "sweep" in only:
         lines += bench_sweep(args.sweep_samples)
     if "sweep-scaling" in only:
-        lines += bench_sweep_scaling(args.scaling_samples)
+        lines += bench_sweep_scaling(args.scaling_samples, args.repeat)
     if "plan" in only:
         lines += bench_plan()
     if "plan-loops" in only:

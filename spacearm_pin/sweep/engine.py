@@ -33,6 +33,8 @@ MAX_DEFAULT_CHUNK = 64
 CHECKED_PACKAGES = ("spacearm-pin", "pin", "example-robot-data", "scipy", "pyarrow")
 #: Seconds to wait for a scheduler to answer.
 CONNECT_TIMEOUT_S = 20.0
+#: The environment variables that set the BLAS and OpenMP threads of a local worker.
+BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 #: Most local worker processes per core (``--workers``): more only slows the sweep down and can exhaust the memory.
 MAX_WORKERS_PER_CORE = 4
 
@@ -73,6 +75,24 @@ def dask_setup(worker: Any) -> None:
 
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def local_worker_config(workers: int) -> dict[str, Any]:
+    """Dask settings of a local cluster of ``workers`` processes: BLAS threads to share the cores, no profiler.
+
+    Dask starts each worker with one BLAS/OpenMP thread (``distributed.nanny.pre-spawn-environ``);
+    a single worker on a 2-core machine would then run the samples slower than this process does
+    with its two (measured: 0.79x, ``python tools/bench.py --only sweep-scaling``). Each worker gets
+    ``cores // workers`` threads instead (one when there are as many workers as cores or more), and
+    Dask's statistical profiler, which samples every worker thread's stack every 10 ms, is off.
+    A variable set in this process's environment wins (Dask's rule): ``OMP_NUM_THREADS=1 spacearm
+    sweep ...`` keeps one thread a worker.
+    """
+    threads = max(1, cpu_count() // max(1, workers))
+    return {
+        "distributed.worker.profile.enabled": False,
+        **{f"distributed.nanny.pre-spawn-environ.{name}": threads for name in BLAS_THREAD_VARIABLES},
+    }
 
 
 def chunk_samples(items: Sequence[Any], workers: int, chunk: int | None = None) -> list[list[Any]]:
@@ -117,14 +137,24 @@ class DaskCluster:
         self.description = scheduler or f"{self.workers} local Dask worker process(es)"
 
     def __enter__(self) -> DaskCluster:
+        import dask
         from distributed import Client, LocalCluster
 
         try:
             if self.scheduler is None:
-                self.cluster = LocalCluster(
-                    n_workers=self.workers, threads_per_worker=1, processes=True, host=self.host,
-                    dashboard_address=None, silence_logs=logging.ERROR, preload=[__name__],
-                )  # fmt: skip
+                saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+                try:
+                    with dask.config.set(local_worker_config(self.workers)):
+                        self.cluster = LocalCluster(
+                            n_workers=self.workers, threads_per_worker=1, processes=True, host=self.host,
+                            dashboard_address=None, silence_logs=logging.ERROR, preload=[__name__],
+                        )  # fmt: skip
+                finally:  # Dask's nanny sets them in this process too before it spawns a worker
+                    for name, value in saved.items():
+                        if value is None:
+                            os.environ.pop(name, None)
+                        else:
+                            os.environ[name] = value
                 self.client = Client(self.cluster)
             else:
                 self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S)
