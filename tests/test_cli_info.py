@@ -10,6 +10,8 @@ import pytest
 
 from spacearm_pin.cli import main
 
+from .refusals import check_refusal
+
 
 def run(capsys, *argv):
     code = main(list(argv))
@@ -50,13 +52,6 @@ def test_info_on_example_robot_data(capsys, robot):
     assert code == 0 and "total mass" in out
 
 
-def _one_line_error(code, out, err, fragment):
-    assert code == 2
-    assert out == ""
-    assert err.count("\n") == 1 and err.startswith("spacearm: error:"), err
-    assert "Traceback" not in err
-    assert fragment in err
-
 
 @pytest.mark.parametrize(
     ("text", "fragment"),
@@ -73,17 +68,17 @@ def _one_line_error(code, out, err, fragment):
     ],
 )
 def test_bad_urdf(capsys, write_urdf, text, fragment):
-    _one_line_error(*run(capsys, "info", "--urdf", str(write_urdf(text))), fragment)
+    check_refusal(*run(capsys, "info", "--urdf", str(write_urdf(text))), fragment)
 
 
 def test_missing_file_and_unknown_robot(capsys, tmp_path):
-    _one_line_error(*run(capsys, "info", "--urdf", str(tmp_path / "x.urdf")), "file not found")
-    _one_line_error(*run(capsys, "info", "--robot", "ur55"), "did you mean ur5")
+    check_refusal(*run(capsys, "info", "--urdf", str(tmp_path / "x.urdf")), "file not found")
+    check_refusal(*run(capsys, "info", "--robot", "ur55"), "did you mean ur5")
 
 
 def test_usage_errors_are_one_line(capsys):
-    _one_line_error(*run(capsys, "info", "--bogus"), "unrecognized arguments")
-    _one_line_error(*run(capsys, "info", "--urdf", "a", "--robot", "b"), "not allowed with")
+    check_refusal(*run(capsys, "info", "--bogus"), "unrecognized arguments")
+    check_refusal(*run(capsys, "info", "--urdf", "a", "--robot", "b"), "not allowed with")
 
 
 def test_console_script_real_process(tmp_path):
@@ -92,7 +87,7 @@ def test_console_script_real_process(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "spacearm_pin", "info", "--urdf", str(bad)], capture_output=True, text=True
     )
-    _one_line_error(proc.returncode, proc.stdout, proc.stderr, "malformed XML")
+    check_refusal(proc.returncode, proc.stdout, proc.stderr, "malformed XML")
 
 
 def test_parser_disagreement_fails_info(capsys, monkeypatch):

@@ -10,6 +10,8 @@ import pytest
 
 from spacearm_pin.cli import main
 
+from .refusals import check_refusal
+
 WAYPOINTS = "x,y,z\n2.5,0.0,0.3\n2.0,0.8,0.6\n2.2,-0.5,1.0\n2.2,0.3,0.2\n"
 
 
@@ -18,11 +20,6 @@ def run(capsys, *argv):
     out, err = capsys.readouterr()
     return code, out, err
 
-
-def _one_line(code, out, err, fragment):
-    assert code == 2 and out == ""
-    assert err.count("\n") == 1 and "Traceback" not in err, err
-    assert fragment in err, err
 
 
 def _no_files_but(folder, *names):
@@ -59,7 +56,7 @@ def test_simulate_reports_range_events(capsys):
     ],
 )
 def test_simulate_bad_input_writes_nothing(capsys, tmp_path, argv, fragment):
-    _one_line(*run(capsys, "simulate", *argv, "--out", tmp_path / "sim.csv"), fragment)
+    check_refusal(*run(capsys, "simulate", *argv, "--out", tmp_path / "sim.csv"), fragment)
     _no_files_but(tmp_path)
 
 
@@ -102,7 +99,7 @@ def test_plan_checks_that_the_robot_reaches_start_and_goal(capsys):
     ],
 )
 def test_plan_bad_input(capsys, argv, fragment):
-    _one_line(*run(capsys, "plan", "--start", "0,0,0", "--goal", "1,1,1", *argv), fragment)
+    check_refusal(*run(capsys, "plan", "--start", "0,0,0", "--goal", "1,1,1", *argv), fragment)
 
 
 def test_torques_writes_profile_plot_and_summary(capsys, tmp_path):
@@ -136,19 +133,19 @@ def test_torques_writes_profile_plot_and_summary(capsys, tmp_path):
 def test_torques_bad_input_writes_nothing(capsys, tmp_path, text, argv, fragment):
     waypoints = tmp_path / "w.csv"
     waypoints.write_text(text)
-    _one_line(*run(capsys, "torques", waypoints, "--out", tmp_path / "p.csv", *argv), fragment)
+    check_refusal(*run(capsys, "torques", waypoints, "--out", tmp_path / "p.csv", *argv), fragment)
     _no_files_but(tmp_path, "w.csv")
 
 
 def test_torques_missing_file_and_folder(capsys, tmp_path):
-    _one_line(*run(capsys, "torques", tmp_path / "nope.csv"), "file not found")
+    check_refusal(*run(capsys, "torques", tmp_path / "nope.csv"), "file not found")
     waypoints = tmp_path / "w.csv"
     waypoints.write_text(WAYPOINTS)
-    _one_line(*run(capsys, "torques", waypoints, "--out", tmp_path / "no" / "p.csv"), "does not exist")
+    check_refusal(*run(capsys, "torques", waypoints, "--out", tmp_path / "no" / "p.csv"), "does not exist")
 
 
 def test_reproduce_bad_folder(capsys, tmp_path):
-    _one_line(*run(capsys, "reproduce", "--out", tmp_path / "a" / "b"), "does not exist")
+    check_refusal(*run(capsys, "reproduce", "--out", tmp_path / "a" / "b"), "does not exist")
 
 
 @pytest.mark.parametrize(
@@ -161,17 +158,17 @@ def test_reproduce_bad_folder(capsys, tmp_path):
     ],
 )  # fmt: skip
 def test_plan_checks_every_point_not_only_the_ends(capsys, argv, fragment):
-    _one_line(*run(capsys, *argv), fragment)
+    check_refusal(*run(capsys, *argv), fragment)
 
 
 def test_torques_refuses_options_its_waypoints_make_useless(capsys, tmp_path):
     timed = tmp_path / "t.csv"
     timed.write_text("t,x,y,z\n0,2.5,0,0.3\n5,2.0,0.8,0.6\n")
-    _one_line(*run(capsys, "torques", timed, "--speed", "0.1"), "has a t column")
+    check_refusal(*run(capsys, "torques", timed, "--speed", "0.1"), "has a t column")
     angles = tmp_path / "q.csv"
     angles.write_text("q1,q2,q3\n0,0,0\n0.1,0.1,0.1\n")
-    _one_line(*run(capsys, "torques", angles, "--elbow", "up"), "gives joint angles")
+    check_refusal(*run(capsys, "torques", angles, "--elbow", "up"), "gives joint angles")
     slow = tmp_path / "x.csv"
     slow.write_text("x,y,z\n2.5,0,0.3\n2.0,0.8,0.6\n")
-    _one_line(*run(capsys, "torques", slow, "--speed", "1e-12", "--rate", "1e-11"), "more than MAX_WAYPOINT_TIME")
-    _one_line(*run(capsys, "simulate", "--robot", "panda", "--torque", "0,0,0,0,0,0,0,0,0"), "give --q0")
+    check_refusal(*run(capsys, "torques", slow, "--speed", "1e-12", "--rate", "1e-11"), "more than MAX_WAYPOINT_TIME")
+    check_refusal(*run(capsys, "simulate", "--robot", "panda", "--torque", "0,0,0,0,0,0,0,0,0"), "give --q0")

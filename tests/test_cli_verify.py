@@ -10,6 +10,7 @@ import pytest
 from spacearm_pin.cli import main
 
 from .cases import TREE_URDF
+from .refusals import check_refusal
 
 GOOD_MODEL = """
 import numpy as np
@@ -96,11 +97,6 @@ def test_user_model_from_module(capsys, user_file, monkeypatch):
     assert run(capsys, "verify", "--model", "mymodel:tau", "--samples", "50")[0] == 0
 
 
-def _one_line(code, out, err, fragment):
-    assert code == 2 and out == ""
-    assert err.count("\n") == 1 and "Traceback" not in err, err
-    assert fragment in err
-
 
 @pytest.mark.parametrize(
     ("spec", "fragment"),
@@ -116,20 +112,20 @@ def _one_line(code, out, err, fragment):
     ],
 )
 def test_bad_models(capsys, user_file, spec, fragment):
-    _one_line(*run(capsys, "verify", "--model", spec.format(file=user_file), "--samples", "5"), fragment)
+    check_refusal(*run(capsys, "verify", "--model", spec.format(file=user_file), "--samples", "5"), fragment)
 
 
 def test_bad_options_and_robots(capsys, write_urdf):
-    _one_line(*run(capsys, "verify", "--model", "closed-form", "--samples", "0"), "--samples: 0 must be > 0")
-    _one_line(*run(capsys, "verify", "--model", "closed-form", "--samples", "-3"), "must be > 0")
-    _one_line(*run(capsys, "verify", "--model", "closed-form", "--robot", "ur5"), "3-DOF arm only")
+    check_refusal(*run(capsys, "verify", "--model", "closed-form", "--samples", "0"), "--samples: 0 must be > 0")
+    check_refusal(*run(capsys, "verify", "--model", "closed-form", "--samples", "-3"), "must be > 0")
+    check_refusal(*run(capsys, "verify", "--model", "closed-form", "--robot", "ur5"), "3-DOF arm only")
     floating = TREE_URDF.replace('<joint name="d" type="revolute">', '<joint name="d" type="floating">')
-    _one_line(
+    check_refusal(
         *run(capsys, "verify", "--model", "lagrange-euler", "--urdf", str(write_urdf(floating))),
         "joint d has type 'floating'",
     )
-    _one_line(*run(capsys, "verify", "--model", "closed-form", "--gravity", "0,0"), "expected 3 comma-separated")
-    _one_line(*run(capsys, "verify", "--model", "closed-form", "--report", "/no/dir/r.md"), "does not exist")
+    check_refusal(*run(capsys, "verify", "--model", "closed-form", "--gravity", "0,0"), "expected 3 comma-separated")
+    check_refusal(*run(capsys, "verify", "--model", "closed-form", "--report", "/no/dir/r.md"), "does not exist")
 
 
 CHATTY_MODEL = """
@@ -191,14 +187,14 @@ def test_model_given_as_m_c_g_module(capsys, tmp_path):
 def test_exit_at_import_or_per_call_is_an_error_not_a_pass(capsys, tmp_path):
     (tmp_path / "quits.py").write_text("import sys\nsys.exit(0)\ndef tau(q, qd, qdd):\n    return q\n")
     (tmp_path / "quits_per_call.py").write_text("import sys\ndef tau(q, qd, qdd):\n    sys.exit(0)\n")
-    _one_line(*run(capsys, "verify", "--model", f"{tmp_path / 'quits.py'}:tau"), "called sys.exit(0)")
-    _one_line(*run(capsys, "verify", "--model", f"{tmp_path / 'quits_per_call.py'}:tau"), "called sys.exit(0)")
+    check_refusal(*run(capsys, "verify", "--model", f"{tmp_path / 'quits.py'}:tau"), "called sys.exit(0)")
+    check_refusal(*run(capsys, "verify", "--model", f"{tmp_path / 'quits_per_call.py'}:tau"), "called sys.exit(0)")
 
 
 @pytest.mark.parametrize(("name", "closest"), [("closed_form", "closed-form"), ("papr", "paper")])
 def test_unknown_builtin_names_suggest_the_closest(capsys, name, closest):
     code, out, err = run(capsys, "verify", "--model", name)
-    _one_line(code, out, err, f"did you mean {closest}?")
+    check_refusal(code, out, err, f"did you mean {closest}?")
     assert "paper, closed-form, lagrange-euler" in err
 
 
@@ -209,12 +205,14 @@ def test_checks_can_be_selected(capsys):
     assert code == 0 and json.loads(out)["structural"] == []
     code, out, _ = run(capsys, "verify", "--model", "closed-form", "--samples", "20", "--checks", "energy", "--json")
     assert [c["name"] for c in json.loads(out)["structural"]] == ["energy_balance"]
-    _one_line(*run(capsys, "verify", "--model", "closed-form", "--checks", "joints,speed"), "expected comma-separated")
+    check_refusal(
+        *run(capsys, "verify", "--model", "closed-form", "--checks", "joints,speed"), "expected comma-separated"
+    )
 
 
 def test_seed_must_be_a_non_negative_whole_number(capsys):
-    _one_line(*run(capsys, "verify", "--model", "closed-form", "--seed", "-1"), "expected a seed >= 0")
-    _one_line(*run(capsys, "verify", "--model", "closed-form", "--seed", "x"), "is not a whole number")
+    check_refusal(*run(capsys, "verify", "--model", "closed-form", "--seed", "-1"), "expected a seed >= 0")
+    check_refusal(*run(capsys, "verify", "--model", "closed-form", "--seed", "x"), "is not a whole number")
 
 
 def test_paper_with_few_samples_fails_with_the_report(capsys, tmp_path):
@@ -236,7 +234,7 @@ def test_one_dof_and_no_moving_joint_urdfs(capsys, write_urdf):
     data = json.loads(out)
     assert code == 0 and data["pass"] is True and len(data["per_joint"]) == 1
     assert data["base"] == "fixed (root link welded to the world)"
-    _one_line(*run(capsys, "verify", "--model", "lagrange-euler", "--robot", "iris_simple"), "no moving joint")
+    check_refusal(*run(capsys, "verify", "--model", "lagrange-euler", "--robot", "iris_simple"), "no moving joint")
 
 
 def test_text_report_states_base_and_residual_sign(capsys):
@@ -250,7 +248,7 @@ def test_text_report_states_base_and_residual_sign(capsys):
 def test_a_bare_module_name_in_the_current_folder_gets_a_hint(capsys, tmp_path, monkeypatch):
     (tmp_path / "my2r.py").write_text("def tau(q, qd, qdd):\n    return q\n")
     monkeypatch.chdir(tmp_path)
-    _one_line(*run(capsys, "verify", "--model", "my2r"), "give --model my2r:FUNCTION")
+    check_refusal(*run(capsys, "verify", "--model", "my2r"), "give --model my2r:FUNCTION")
 
 
 def test_verify_loads_the_robot_once_and_passes_it_with_its_gravity(capsys, monkeypatch):
@@ -304,12 +302,12 @@ def test_gravity_beyond_max_gravity_is_one_line(tmp_path, gravity):
 
 def test_energy_with_no_structure_is_a_contradiction(capsys):
     argv = ["verify", "--model", "lagrange-euler", "--checks", "energy", "--no-structure", "--samples", "5"]
-    _one_line(*run(capsys, *argv), "--checks energy with --no-structure: contradictory")
+    check_refusal(*run(capsys, *argv), "--checks energy with --no-structure: contradictory")
 
 
 @pytest.mark.parametrize("name", ["closed-form", "paper"])
 def test_the_papers_micro_gravity_models_with_gravity_are_refused_with_the_reason(capsys, name):
-    _one_line(
+    check_refusal(
         *run(capsys, "verify", "--model", name, "--gravity", "0,0,-9.81", "--samples", "5"),
         f"{name} models the paper's arm in micro-gravity (no gravity terms)",
     )
@@ -318,9 +316,9 @@ def test_the_papers_micro_gravity_models_with_gravity_are_refused_with_the_reaso
 
 def test_unknown_model_message_is_sentences(capsys):
     code, out, err = run(capsys, "verify", "--model", "zzz", "--samples", "5")
-    _one_line(code, out, err, "(paper, closed-form, lagrange-euler). For your own model give")
+    check_refusal(code, out, err, "(paper, closed-form, lagrange-euler). For your own model give")
     code, out, err = run(capsys, "verify", "--model", "clsed-form", "--samples", "5")
-    _one_line(code, out, err, "did you mean closed-form? For your own model give")
+    check_refusal(code, out, err, "did you mean closed-form? For your own model give")
 
 
 def test_a_model_changing_the_working_folder_does_not_move_the_report(tmp_path):

@@ -10,6 +10,8 @@ import pytest
 from spacearm_pin.cli import main
 from spacearm_pin.verify.latex_text import LatexModelError, equations_from_latex, tokenize
 
+from .refusals import refused
+
 FIXTURE = Path(__file__).parent / "data" / "paper_eqs_6_8.tex"
 
 
@@ -80,13 +82,6 @@ def test_tokenize_refuses_unknown_commands():
         tokenize(r"\partial T", "x.tex", 3)
 
 
-def _one_line(capsys, argv, *fragments):
-    code = main(argv)
-    out, err = capsys.readouterr()
-    assert code == 2 and out == "", (code, out)
-    assert err.count("\n") == 1 and "Traceback" not in err, err
-    for fragment in fragments:
-        assert fragment in err, err
 
 
 THREE = r"$$\tau_1 = {a}$$ $$\tau_2 = {b}$$ $$\tau_3 = {c}$$"
@@ -100,39 +95,39 @@ THREE = r"$$\tau_1 = {a}$$ $$\tau_2 = {b}$$ $$\tau_3 = {c}$$"
         (r"\mathrm{d} m_1", ("unsupported LaTeX command \\mathrm",)),
     ],
 )
-def test_bad_latex_is_one_line(capsys, tmp_path, a, fragments):
+def test_bad_latex_is_refused(capsys, tmp_path, a, fragments):
     path = tmp_path / "eqs.tex"
     path.write_text(THREE.replace("{a}", a).replace("{b}", "0").replace("{c}", "0"))
-    _one_line(capsys, ["verify", "--model", str(path)], *fragments)
+    refused(capsys, ["verify", "--model", str(path)], *fragments)
 
 
 def test_missing_or_duplicate_equations_and_files(capsys, tmp_path):
     path = tmp_path / "eqs.tex"
     path.write_text(r"$$\tau_1 = 0$$ $$\tau_3 = 0$$")
-    _one_line(capsys, ["verify", "--model", str(path)], "no equation for \\tau_2")
+    refused(capsys, ["verify", "--model", str(path)], "no equation for \\tau_2")
     path.write_text(r"$$\tau_1 = 0$$ $$\tau_1 = 1$$ $$\tau_2 = 0$$ $$\tau_3 = 0$$")
-    _one_line(capsys, ["verify", "--model", str(path)], "a second equation for \\tau_1")
+    refused(capsys, ["verify", "--model", str(path)], "a second equation for \\tau_1")
     path.write_text("no math here")
-    _one_line(capsys, ["verify", "--model", str(path)], "no equation \\tau_i = ... found")
-    _one_line(capsys, ["verify", "--model", str(tmp_path / "nope.tex")], "file not found")
+    refused(capsys, ["verify", "--model", str(path)], "no equation \\tau_i = ... found")
+    refused(capsys, ["verify", "--model", str(tmp_path / "nope.tex")], "file not found")
 
 
 def test_a_symbol_map_adds_names_and_changes_readings(capsys, tmp_path):
     path = tmp_path / "eqs.tex"
     # tau_1 = (I_1 + k) qdd1 with k the rest of M11 at q = 0 is not the arm: only the map's effect is checked
     path.write_text(THREE.replace("{a}", r"J \ddot q_1").replace("{b}", "0").replace("{c}", "0"))
-    _one_line(capsys, ["verify", "--model", str(path)], "unknown LaTeX names J")
+    refused(capsys, ["verify", "--model", str(path)], "unknown LaTeX names J")
     good = tmp_path / "map.toml"
     good.write_text("'J' = \"I1zz + m1*l1c**2\"\n'\\omega' = 2.5\n")
     code, data, _ = run_json(capsys, "--model", str(path), "--symbols", str(good), "--checks", "joints")
     assert code == 1 and data["per_joint"][0]["inertial_max_abs"] > 0  # read, evaluated, compared
     bad = tmp_path / "bad.toml"
     bad.write_text("'J' = [1, 2]\n")
-    _one_line(capsys, ["verify", "--model", str(path), "--symbols", str(bad)], "expected SymPy text")
+    refused(capsys, ["verify", "--model", str(path), "--symbols", str(bad)], "expected SymPy text")
     bad.write_text("'J K' = \"m1\"\n")
-    _one_line(capsys, ["verify", "--model", str(path), "--symbols", str(bad)], "is not one LaTeX quantity")
+    refused(capsys, ["verify", "--model", str(path), "--symbols", str(bad)], "is not one LaTeX quantity")
     bad.write_text("J = = 1\n")
-    _one_line(capsys, ["verify", "--model", str(path), "--symbols", str(bad)], "not valid TOML")
+    refused(capsys, ["verify", "--model", str(path), "--symbols", str(bad)], "not valid TOML")
 
 
 def test_the_default_scalar_inertia_reading_is_the_readmes(tmp_path):

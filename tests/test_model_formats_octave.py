@@ -14,8 +14,7 @@ import shutil
 import pytest
 import sympy as sp
 
-from spacearm_pin.cli import main
-
+from .refusals import refused
 from .test_model_formats_sympy import PARAMS, SLIP, correct_arm_tau, python_source, same_verdicts, verify_json
 
 needs_octave = pytest.mark.skipif(
@@ -105,14 +104,6 @@ def test_octave_runs_once_per_batch_and_finds_the_mode(tmp_path, arm_tau):
             model.close()
 
 
-def _one_line(capsys, argv, *fragments):
-    code = main(argv)
-    out, err = capsys.readouterr()
-    assert code == 2 and out == "", (code, out)
-    assert err.count("\n") == 1 and "Traceback" not in err, err
-    for fragment in fragments:
-        assert fragment in err, err
-    return err
 
 
 @needs_octave
@@ -126,26 +117,26 @@ def _one_line(capsys, argv, *fragments):
         ("function tau = bad(q, qd, qdd)\n  tau = [1; 2];\nend\n", ("expected 3 numbers",)),
     ],
 )
-def test_bad_octave_files_are_one_line(capsys, tmp_path, text, fragments):
+def test_bad_octave_files_are_refused(capsys, tmp_path, text, fragments):
     path = tmp_path / "bad.m"
     path.write_text(text)
-    _one_line(capsys, ["verify", "--model", str(path), "--samples", "20"], *fragments)
+    refused(capsys, ["verify", "--model", str(path), "--samples", "20"], *fragments)
 
 
 def test_missing_octave_is_one_line_naming_the_package(capsys, tmp_path, monkeypatch):
     path = tmp_path / "tau.m"
     path.write_text("function tau = tau(q, qd, qdd)\n  tau = q;\nend\n")
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))
-    _one_line(capsys, ["verify", "--model", str(path)], "GNU Octave is not installed", "apt-get install octave")
+    refused(capsys, ["verify", "--model", str(path)], "GNU Octave is not installed", "apt-get install octave")
 
 
 def test_missing_file_and_bad_name(capsys, tmp_path):
     if shutil.which("octave") is None:
         pytest.skip("GNU Octave is not installed: apt-get install octave")
-    _one_line(capsys, ["verify", "--model", str(tmp_path / "nope.m")], "file not found")
+    refused(capsys, ["verify", "--model", str(tmp_path / "nope.m")], "file not found")
     bad = tmp_path / "my-tau.m"
     bad.write_text("function tau = f(q, qd, qdd)\n  tau = q;\nend\n")
-    _one_line(capsys, ["verify", "--model", str(bad)], "not a valid name")
+    refused(capsys, ["verify", "--model", str(bad)], "not a valid name")
 
 
 @needs_octave

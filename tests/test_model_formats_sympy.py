@@ -17,6 +17,8 @@ import sympy as sp
 
 from spacearm_pin.cli import main
 
+from .refusals import refused
+
 PARAMS = "m1 m2 m3 l1 l2 l3 l1c l2c l3c I1xx I1yy I1zz I2xx I2yy I2zz I3xx I3yy I3zz"
 #: tau2's slip planted in the "slip" models: the paper's fault (a), half the qd2*qd3 term.
 SLIP = "l2*l3c*m3*sin(q3)*qd2*qd3"
@@ -160,19 +162,12 @@ def test_other_spellings_of_the_joint_variables(tmp_path, capsys):
     assert data["per_joint"][0]["velocity_max_abs"] > 0.1
 
 
-def _one_line(capsys, argv, *fragments):
-    code = main(argv)
-    out, err = capsys.readouterr()
-    assert code == 2 and out == "", (code, out)
-    assert err.count("\n") == 1 and "Traceback" not in err, err
-    for fragment in fragments:
-        assert fragment in err, err
 
 
 def test_unknown_symbols_are_listed_with_the_names_expected(capsys, tmp_path):
     src = "import sympy as sp\nq1, qd2, g, k = sp.symbols('q1 qd2 g k')\nTAU = sp.Matrix([g * q1, k * qd2, 0])\n"
     (tmp_path / "unk.py").write_text(src)
-    _one_line(
+    refused(
         capsys,
         ["verify", "--model", f"{tmp_path / 'unk.py'}:TAU"],
         "unknown symbols g, k",
@@ -185,7 +180,7 @@ def test_the_satellites_symbols_are_known_with_the_base_floating_only(capsys, tm
     src = "import sympy as sp\nm0, qdd1 = sp.symbols('m0 qdd1')\nTAU = sp.Matrix([m0 * qdd1, 0, 0])\n"
     (tmp_path / "sat.py").write_text(src)
     spec = f"{tmp_path / 'sat.py'}:TAU"
-    _one_line(capsys, ["verify", "--model", spec], "unknown symbols m0")  # no satellite with the base fixed
+    refused(capsys, ["verify", "--model", spec], "unknown symbols m0")  # no satellite with the base fixed
     code = main(["verify", "--model", spec, "--base", "floating", "--samples", "20", "--no-structure", "--json"])
     data = json.loads(capsys.readouterr().out)
     # a wrong model of the floating arm (m0 = 2500 kg where H*11 is a few hundred kg m^2): a FAIL, not a refusal
@@ -202,11 +197,11 @@ def test_the_satellites_symbols_are_known_with_the_base_floating_only(capsys, tm
         ("def TAU():\n    return 3", "returned a int, expected a SymPy Matrix"),
     ],
 )
-def test_bad_sympy_models_are_one_line(capsys, tmp_path, body, fragment):
+def test_bad_sympy_models_are_refused(capsys, tmp_path, body, fragment):
     (tmp_path / "bad.py").write_text(f"import sympy as sp\nq1 = sp.Symbol('q1')\n{body}\n")
-    _one_line(capsys, ["verify", "--model", f"{tmp_path / 'bad.py'}:TAU"], fragment)
+    refused(capsys, ["verify", "--model", f"{tmp_path / 'bad.py'}:TAU"], fragment)
 
 
 def test_symbols_option_only_for_latex(capsys, tmp_path):
     (tmp_path / "m.toml").write_text("")
-    _one_line(capsys, ["verify", "--model", "paper", "--symbols", str(tmp_path / "m.toml")], "--symbols applies")
+    refused(capsys, ["verify", "--model", "paper", "--symbols", str(tmp_path / "m.toml")], "--symbols applies")

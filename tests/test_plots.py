@@ -3,18 +3,25 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from spacearm_pin import plots
 
 
-def test_profile_figure_has_units_limit_lines_and_waypoint_marks(tmp_path, monkeypatch):
-    captured = {}
+@pytest.fixture
+def captured(monkeypatch) -> dict:
+    """The figure a plot function would have saved, under ``"fig"`` (nothing is written)."""
+    kept: dict = {}
 
     def keep(fig, path):
-        captured["fig"] = fig
+        kept["fig"] = fig
         return path
 
     monkeypatch.setattr(plots, "_save", keep)
+    return kept
+
+
+def test_profile_figure_has_units_limit_lines_and_waypoint_marks(tmp_path, captured):
     t = np.linspace(0.0, 2.0, 50)
     q = np.column_stack([np.sin(t), 0.5 * t])
     qd = np.column_stack([np.cos(t), np.full_like(t, 0.5)])
@@ -54,14 +61,7 @@ def test_profile_figure_has_units_limit_lines_and_waypoint_marks(tmp_path, monke
     assert len(vertical) == 3
 
 
-def test_legends_use_the_joint_names_and_the_satellite_gets_its_panel(tmp_path, monkeypatch):
-    captured = {}
-
-    def keep(fig, path):
-        captured["fig"] = fig
-        return path
-
-    monkeypatch.setattr(plots, "_save", keep)
+def test_legends_use_the_joint_names_and_the_satellite_gets_its_panel(tmp_path, captured):
     t = np.linspace(0.0, 2.0, 50)
     q = np.column_stack([np.sin(t), 0.5 * t])
     angle, shift = 0.01 * t**2, 0.002 * t
