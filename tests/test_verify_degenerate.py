@@ -15,12 +15,14 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from spacearm_pin import DynamicsModel, load_robot, verify_dynamics
+from spacearm_pin import DynamicsModel, verify_dynamics
 from spacearm_pin.cli import main
 from spacearm_pin.verify.degenerate import degenerate_mass
 
-ARM = load_robot(with_visuals=False).model
-DATA = ARM.createData()
+from .arm_reference import ARM, DATA
+from .arm_reference import arm_bias as _bias
+from .arm_reference import arm_mass as _mass
+
 CHECKS = (
     "mass_matrix_symmetric",
     "mass_matrix_positive_definite",
@@ -104,15 +106,6 @@ def test_slip_through_the_cli_is_a_full_report_naming_joint_3(capsys, tmp_path, 
         joint3 = data["per_joint"][2]
         assert 0 < joint3["nonfinite_states"] < 76 and joint3["first_nonfinite_state"]["q"][2] > 0.5
         assert all(j["nonfinite_states"] == 0 for j in data["per_joint"][:2])
-
-
-def _mass(q):
-    m = pin.crba(ARM, DATA, q)
-    return np.triu(m) + np.triu(m, 1).T
-
-
-def _bias(q, v):
-    return pin.nonLinearEffects(ARM, DATA, q, v).copy()
 
 
 def test_library_zero_column_and_negative_diagonal_fail_at_joint_3():

@@ -12,17 +12,9 @@ from spacearm_pin import DynamicsModel, load_robot, verify_dynamics
 from spacearm_pin.verify.builtin import builtin_model
 from spacearm_pin.verify.models import ModelError
 
-ARM = load_robot(with_visuals=False).model
-DATA = ARM.createData()
-
-
-def _mass(q):
-    m = pin.crba(ARM, DATA, q)
-    return np.triu(m) + np.triu(m, 1).T
-
-
-def _bias(q, v):
-    return pin.nonLinearEffects(ARM, DATA, q, v).copy()
+from .arm_reference import ARM, DATA
+from .arm_reference import arm_bias as _bias
+from .arm_reference import arm_mass as _mass
 
 
 def test_singular_mass_matrix_fails_naming_the_joint():
