@@ -205,11 +205,15 @@ def test_ctrl_c_or_a_kill_stops_a_local_cluster_sweep_and_resume_finishes_it(tmp
     assert _key(pq.read_table(out).to_pylist()) == _key(serial)
 
 
-def test_a_local_worker_shares_the_cores_blas_threads_and_runs_no_profiler():
+def test_a_local_worker_shares_the_cores_blas_threads_runs_no_profiler_and_leaves_no_scratch(tmp_path, monkeypatch):
     """Dask starts workers with one BLAS thread; one worker on this machine gets all the cores' threads."""
+    import tempfile
+
     from spacearm_pin.sweep.engine import cpu_count
 
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     with DaskCluster(workers=1) as cluster:
+        assert [p.name for p in tmp_path.iterdir()] == [Path(cluster.scratch).name]
         seen = cluster.client.run(
             lambda: (os.environ.get("OMP_NUM_THREADS"), os.environ.get("OPENBLAS_NUM_THREADS"),
                      __import__("dask").config.get("distributed.worker.profile.enabled"))
@@ -218,3 +222,4 @@ def test_a_local_worker_shares_the_cores_blas_threads_and_runs_no_profiler():
     with DaskCluster(workers=cpu_count()) as cluster:
         seen = cluster.client.run(lambda: os.environ.get("OMP_NUM_THREADS"))
     assert sorted(seen.values()) == ["1"] * cpu_count()
+    assert list(tmp_path.iterdir()) == []  # Dask's dask-scratch-space went with the cluster's folder

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import logging
 import os
+import shutil
+import tempfile
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -134,6 +136,7 @@ class DaskCluster:
         self.workers = workers or cpu_count()
         self.client: Any = None
         self.cluster: Any = None
+        self.scratch: str | None = None
         self.description = scheduler or f"{self.workers} local Dask worker process(es)"
 
     def __enter__(self) -> DaskCluster:
@@ -143,8 +146,11 @@ class DaskCluster:
         try:
             if self.scheduler is None:
                 saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+                # Dask's scratch space (lock files it leaves behind) in a folder of ours, removed at the end
+                self.scratch = tempfile.mkdtemp(prefix="spacearm-dask-")
                 try:
-                    with dask.config.set(local_worker_config(self.workers)):
+                    settings = {**local_worker_config(self.workers), "temporary-directory": self.scratch}
+                    with dask.config.set(settings):
                         self.cluster = LocalCluster(
                             n_workers=self.workers, threads_per_worker=1, processes=True, host=self.host,
                             dashboard_address=None, silence_logs=logging.ERROR, preload=[__name__],
@@ -188,6 +194,9 @@ class DaskCluster:
                 with contextlib.suppress(Exception):
                     thing.close()
         self.client = self.cluster = None
+        if self.scratch is not None:
+            shutil.rmtree(self.scratch, ignore_errors=True)
+            self.scratch = None
 
     def run(self, task: Task, job: Any, chunks: list[list], on_chunk: Callable[[list], None]) -> None:
         """``on_chunk(task(job, chunk))`` for every chunk, as each finishes."""
