@@ -156,13 +156,14 @@ def test_a_scheduler_nobody_runs_is_one_error_line_and_leaves_nothing(tmp_path, 
 
     from spacearm_pin.sweep import engine
 
-    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
     with socket.socket() as probe:  # a free port on 127.0.0.1, closed again: nobody listens there
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
     spec = _spec(tmp_path)
     out = tmp_path / "r.parquet"
+    begun = time.monotonic()
     assert main(["sweep", str(spec), "--out", str(out), "--scheduler", f"tcp://127.0.0.1:{port}"]) == 3
+    assert time.monotonic() - begun < engine.CONNECT_TIMEOUT_S / 2  # refused at once, not after Dask's retries
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "cannot reach the Dask scheduler" in err and "nothing kept" in err, err
     assert main(["sweep", str(spec), "--out", str(out), "--scheduler", "127.0.0.1:8786"]) == 2

@@ -97,6 +97,22 @@ def local_worker_config(workers: int) -> dict[str, Any]:
     }
 
 
+def _probe(address: str) -> None:
+    """Open and close a TCP connection to ``tcp://HOST:PORT`` (or ``tls://``): a refused one fails at once.
+
+    Dask's client retries a refused connection until its timeout (:data:`CONNECT_TIMEOUT_S`);
+    nobody listening at the address is known on the first try.
+
+    Raises:
+        OSError: the connection is refused, or the host is unknown or unreachable within the timeout.
+    """
+    import socket
+
+    host, _, port = address.split("://", 1)[1].rpartition(":")
+    with socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S):
+        pass
+
+
 def chunk_samples(items: Sequence[Any], workers: int, chunk: int | None = None) -> list[list[Any]]:
     """Split ``items`` into consecutive chunks (``chunk`` items each; default from ``workers``)."""
     if chunk is None:
@@ -163,6 +179,7 @@ class DaskCluster:
                             os.environ[name] = value
                 self.client = Client(self.cluster)
             else:
+                _probe(self.scheduler)
                 self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S)
                 # the workers' Python, Dask's packages and ours must be the client's
                 self.client.get_versions(check=True, packages=list(CHECKED_PACKAGES))
