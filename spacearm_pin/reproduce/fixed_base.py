@@ -143,36 +143,51 @@ def fixed_base_check(robot, motions: dict[str, Any]) -> dict[str, Any]:
         swept masses around it, every heavier swept satellite capturing; ``None`` when even the
         heaviest misses, the lightest when all capture).
     """
+    return fixed_base_summary(default_satellite_misses(motions), SWEEP_MASSES, sweep_misses(motions, SWEEP_MASSES))
+
+
+def default_satellite_misses(motions: dict[str, Any]) -> dict[str, Any]:
+    """``satellite`` (the default one) and ``default``: each motion's :func:`inertial_miss` on it, and the fixed-base miss."""
     default = load_floating_robot(with_visuals=False)
-    out: dict[str, Any] = {
+    return {
         "satellite": default.satellite.to_dict(),
         "default": {
             name: {**inertial_miss(default, m, d, g), "fixed_base_miss_m": fixed}
             for name, (m, d, g, fixed) in motions.items()
         },
-        "sweep": {"masses_kg": SWEEP_MASSES.tolist()},
-        "smallest_mass_kg": {},
     }
+
+
+def sweep_misses(motions: dict[str, Any], masses: np.ndarray) -> dict[str, list[float]]:
+    """Each motion's miss [m] on a 2 m cube of each mass [kg] (:func:`satellite_of_mass`), in the order of ``masses``.
+
+    The samples go through the sweep engine, in process (``sweep.run.map_samples``).
+    """
     from ..sweep.run import map_samples
 
-    satellites = [satellite_of_mass(float(mass)) for mass in SWEEP_MASSES]
-    samples = [(name, k) for name in motions for k in range(len(satellites))]  # through the sweep engine, in process
+    satellites = [satellite_of_mass(float(mass)) for mass in masses]
+    samples = [(name, k) for name in motions for k in range(len(satellites))]
 
     def miss(sample: tuple[str, int]) -> float:
         motion, duration, goal, _ = motions[sample[0]]
         return inertial_miss(satellites[sample[1]], motion, duration, goal)["miss_m"]
 
     found = dict(zip(samples, map_samples(miss, samples), strict=True))
-    for name in motions:
-        misses = np.array([found[name, k] for k in range(len(satellites))])
-        out["sweep"][name] = misses.tolist()
-        inside = misses <= CAPTURE_TOLERANCE
+    return {name: [found[name, k] for k in range(len(satellites))] for name in motions}
+
+
+def fixed_base_summary(default: dict[str, Any], masses: np.ndarray, misses: dict[str, list[float]]) -> dict[str, Any]:
+    """:func:`fixed_base_check`'s result from its parts (the default satellite's, and the sweep's ``misses``)."""
+    out: dict[str, Any] = {**default, "sweep": {"masses_kg": np.asarray(masses).tolist()}, "smallest_mass_kg": {}}
+    for name, found in misses.items():
+        out["sweep"][name] = list(found)
+        inside = np.asarray(found) <= CAPTURE_TOLERANCE
         smallest = None
-        for k in range(len(SWEEP_MASSES)):  # the first swept mass from which every heavier one captures
+        for k in range(len(masses)):  # the first swept mass from which every heavier one captures
             if np.all(inside[k:]):
-                smallest = float(SWEEP_MASSES[k])
+                smallest = float(masses[k])
                 if k > 0:  # log-log interpolation to the tolerance between the last miss and this capture
-                    lm, lx = np.log(SWEEP_MASSES[k - 1 : k + 1]), np.log(misses[k - 1 : k + 1])
+                    lm, lx = np.log(masses[k - 1 : k + 1]), np.log(np.asarray(found[k - 1 : k + 1]))
                     share = (np.log(CAPTURE_TOLERANCE) - lx[0]) / (lx[1] - lx[0])
                     smallest = float(np.exp(lm[0] + share * (lm[1] - lm[0])))
                 break

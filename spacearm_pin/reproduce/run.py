@@ -164,7 +164,6 @@ def _dynamics_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]
     for claim in claims:
         if claim.id == "eq7":  # and table2-inertia, made before this part (see run_claims)
             claim.figures.append(MODEL_FIGURE)
-    _eq7_corrected(claims, robot, folder)
     claims.append(
         Claim(
             "eq5", "1.4", "eq. (5) is the arm's kinetic energy", REFUTED if rel > 1e-3 else CAVEATS,
@@ -179,15 +178,17 @@ def _dynamics_claims(claims: list[Claim], robot, folder: Path) -> dict[str, Any]
     return out
 
 
-def _eq7_corrected(claims: list[Claim], robot, folder: Path) -> None:
-    """Eq. (7)'s claim gets the printed, corrected and difference equations (LaTeX, and a mathtext PNG)."""
+def _eq7_corrected(robot, folder: Path) -> dict[str, Any]:
+    """Eq. (7) printed, corrected and their difference (LaTeX), checked, and drawn as a mathtext PNG.
+
+    A part of its own (its LaTeX read-back is most of the dynamics' CPU time); :func:`run_claims`
+    hands the result to eq. (7)'s claim.
+    """
     from .eq7_correction import eq7_correction, render_png
 
     found = eq7_correction(robot)
     render_png(found, folder / EQ7_FIGURE)
-    claim = next(c for c in claims if c.id == "eq7")
-    claim.figures.append(EQ7_FIGURE)
-    claim.numbers["equations_latex"] = found
+    return found
 
 
 def _sim_claims(claims: list[Claim], robot, folder: Path, kept: dict | None = None) -> dict[str, Any]:
@@ -480,11 +481,27 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
     return {"comparison": table}
 
 
-def _fixed_base_sweep(robot) -> dict[str, Any]:
-    """The fixed-base plans with the satellite free: the default satellite and the mass sweep (one part)."""
-    from .fixed_base import fixed_base_check, paper_motions
+def _fixed_base_sweep(robot, half: int) -> tuple[dict[str, Any] | None, dict[str, list[float]]]:
+    """The fixed-base plans with the satellite free: every other swept mass from ``half`` (0 or 1), a part each.
 
-    return fixed_base_check(robot, paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL))
+    The first half also flies them on the default satellite. :func:`_sweep_merged` puts the two together.
+    """
+    from .fixed_base import SWEEP_MASSES, default_satellite_misses, paper_motions, sweep_misses
+
+    motions = paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL)
+    return default_satellite_misses(motions) if half == 0 else None, sweep_misses(motions, SWEEP_MASSES[half::2])
+
+
+def _sweep_merged(halves: list[tuple[dict[str, Any] | None, dict[str, list[float]]]]) -> dict[str, Any]:
+    """The two parts of :func:`_fixed_base_sweep` as ``fixed_base_check`` gives them in one (the masses in order)."""
+    from .fixed_base import SWEEP_MASSES, fixed_base_summary
+
+    (default, even), (_, odd) = halves
+    misses = {name: [float("nan")] * len(SWEEP_MASSES) for name in even}
+    for name in even:
+        misses[name][0::2], misses[name][1::2] = even[name], odd[name]
+    assert default is not None
+    return fixed_base_summary(default, SWEEP_MASSES, misses)
 
 
 def _fixed_base_tracking(robot) -> dict[str, Any]:
@@ -596,17 +613,21 @@ def run_claims(
 
         return task
 
-    # the longest first (CPU seconds measured: 7, 5.8, 4.1, 4, 2.7, 1.3): the workers take them in this order
+    # the longest first (CPU seconds measured in one process: 4.0, 3.9, 3.1, 2.7, 2.6, 2.6, 2.4, 2.0): the
+    # workers take them in this order
     tasks = [
-        ("the satellite-mass sweep of the fixed-base plans", lambda: _fixed_base_sweep(robot)),
         ("the simulations of sec. 2.1", part(_sim_claims_kept)),
         ("the inertial tracking of the sec. 2.2 goal", lambda: _fixed_base_tracking(robot)),
+        ("the correction of eq. (7)", lambda: _eq7_corrected(robot, work)),
         ("the inverse problem of sec. 2.2", part(_inverse_claim, with_motions=True)),
-        ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
+        ("the satellite-mass sweep of the fixed-base plans (half)", lambda: _fixed_base_sweep(robot, 0)),
+        ("the satellite-mass sweep of the fixed-base plans (other half)", lambda: _fixed_base_sweep(robot, 1)),
         ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
+        ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
     ]
     _import_what_the_parts_share()  # once, before the workers fork, rather than once in each
-    sweep, sims, tracking, inverse, planners, dynamics = run_tasks(tasks, jobs)
+    sims, tracking, eq7, inverse, *halves, dynamics, planners = run_tasks(tasks, jobs)
+    sweep = _sweep_merged(halves)
     (sim_runs, sim_motions), sim_found, sim_shown = sims
     sims = (sim_runs, sim_found, sim_shown)
     results: dict[str, Any] = {}
@@ -619,6 +640,9 @@ def run_claims(
     for claim in claims:
         if claim.id == "table2-inertia":  # the model claims' figure comes from the dynamics part
             claim.figures.append(MODEL_FIGURE)
+        if claim.id == "eq7":  # eq. (7) printed, corrected and their difference
+            claim.figures.append(EQ7_FIGURE)
+            claim.numbers["equations_latex"] = eq7
     progress.stage("the fixed-base claim")
     results["fixed_base"] = _fixed_base_claim(claims, work, motions, sweep, tracking)
     progress.stage("the contacts of every motion")
