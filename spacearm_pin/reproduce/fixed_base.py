@@ -147,7 +147,7 @@ def fixed_base_check(robot, motions: dict[str, Any]) -> dict[str, Any]:
 
 
 def default_satellite_misses(motions: dict[str, Any]) -> dict[str, Any]:
-    """The default ``satellite`` and, under ``default``, each motion's :func:`inertial_miss` on it and fixed-base miss."""
+    """The default ``satellite`` and, under ``default``, each motion's :func:`inertial_miss` and fixed-base miss."""
     default = load_floating_robot(with_visuals=False)
     return {
         "satellite": default.satellite.to_dict(),
