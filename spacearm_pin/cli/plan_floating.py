@@ -152,6 +152,12 @@ def plan_floating(args: argparse.Namespace) -> int:
         sweep.feed(motion.t, motion.q)
     contacts = contact_summary(sweep)
     from ..model.limits import CAPTURE_TOLERANCE
+    from ..motion.limit_report import limit_report
+
+    lower, upper, _ = robot.joint_ranges()
+    limits = limit_report(
+        motion.t, motion.q, motion.qd, lower, upper, np.asarray(robot.model.velocityLimit[6:], float), robot.joint_names
+    )
 
     data = {
         "method": args.method, "robot": robot_label(args), "frame": args.frame or robot.tool_frame,
@@ -159,7 +165,7 @@ def plan_floating(args: argparse.Namespace) -> int:
         "satellite": robot.satellite.to_dict(), "planning_s": planning_s, "planning_cpu_s": planning_cpu_s,
         **flown.summary(),
         "captured": flown.miss_m <= CAPTURE_TOLERANCE, "capture_tolerance_m": CAPTURE_TOLERANCE,
-        "planner": planner, "fixed_base_plan": fixed.summary(), **contacts,
+        "planner": planner, "limits": limits.to_dict(), "fixed_base_plan": fixed.summary(), **contacts,
     }  # fmt: skip
     if args.out:
         write_table_csv(args.out, flown.columns, flown.table)
@@ -169,8 +175,9 @@ def plan_floating(args: argparse.Namespace) -> int:
         print(json_text(data))
     else:
         print(_text(data))
+        print(limits.line())
         print(contact_lines(contacts, args.strict))
-    return 1 if args.strict and (touched(contacts) or not data["captured"]) else 0
+    return 1 if args.strict and (touched(contacts) or not data["captured"] or not limits.ok) else 0
 
 
 def _text(data: dict[str, Any]) -> str:

@@ -81,7 +81,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     from ..viewer.server import POSE_ENDPOINT, MeshcatServer
 
     poser = Poser(robot, motion, frame=args.frame, floating=floating)
-    data = page_data(robot, motion)
+    data = page_data(robot, motion, floating=floating)
     # SIGTERM and SIGHUP raise KeyboardInterrupt like Ctrl-C (main() installs the handlers)
     server = MeshcatServer(
         args.port, page=lambda token: live_page(data | {"live": poser.slider_data(POSE_ENDPOINT, token)}), poser=poser

@@ -9,6 +9,15 @@ origin along a straight line in the inertial frame are ``q̇ = N (J*_p N)⁺ (�
 drift. ``N (J*_p N)⁺`` does not depend on the basis chosen, so the rates are continuous. The
 line is timed by a quintic rest-to-rest scaling and integrated by classical RK4 at the output
 rate. The satellite still translates (the system's CoM stays put); its attitude is held.
+
+The joints beyond six (the Panda's seventh, more on longer arms) are free once the position and
+the attitude are met: a secondary task keeps them inside their ranges where it can (gradient
+projection, Liégeois): ``q̇ += N (I - (J*_p N)⁺ J*_p N) Nᵀ z`` with ``z = -k_c ∇H``, ``H(q) =
+½ Σ ((q_i - c_i) / h_i)²`` (``c_i`` the middle and ``h_i`` the half-width of joint i's range,
+joints without a finite range left out) and ``k_c`` :data:`CENTRING_GAIN`. The projector is the
+orthogonal one onto ``ker [J*_p; K]``: the added rates neither move the frame nor turn the
+satellite, so the attitude is held to the same precision. It is a gradient, not a constraint:
+a goal whose null-space motion must cross a limit still crosses it (the command reports it).
 """
 
 from __future__ import annotations
@@ -27,6 +36,10 @@ from ..model.floating_state import full_configuration
 TRACKING_GAIN = 5.0
 #: Least moving joints: three for the attitude, three for the position.
 MIN_JOINTS = 6
+#: Gain ``k_c`` [rad²/s] of the joint-range centring in the null space of ``[J*_p; K]``: a joint
+#: at the end of its range, alone in that null space, is drawn back at ``k_c / h`` [rad/s]
+#: (``h`` its half-width: 0.7 rad/s on the Panda's joint 4). 0 gives the least-norm motion.
+CENTRING_GAIN = 1.0
 
 
 def reaction_coupling(robot: FloatingRobot, q: np.ndarray) -> np.ndarray:
@@ -78,6 +91,7 @@ def reactionless_motion(
     rate: float = 100.0,
     frame: str | None = None,
     joints: np.ndarray | None = None,
+    centring_gain: float = CENTRING_GAIN,
 ) -> ReactionlessMotion:
     """Move the frame's origin on a straight inertial line to ``goal`` without turning the satellite.
 
@@ -89,6 +103,8 @@ def reactionless_motion(
         rate: output rows (and RK4 steps) per second [Hz].
         frame: the frame (default the robot's tool frame).
         joints: indices of the joints that move (default all; e.g. a hand's fingers left out).
+        centring_gain: ``k_c`` [rad²/s] of the joint-range centring in the null space
+            (:data:`CENTRING_GAIN`; 0: the least-norm reactionless motion).
 
     Returns:
         The :class:`ReactionlessMotion`.
@@ -106,6 +122,7 @@ def reactionless_motion(
     com0 = pin.centerOfMass(robot.model, robot.data, full_configuration(robot, q0)).copy()
     p0 = frame_in_inertial(robot, q0, com0, frame)
     goal = np.asarray(goal, dtype=float)
+    centre, weight = _range_centring(robot, moving)
 
     def rates(time: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         s = min(max(time / duration, 0.0), 1.0)
@@ -116,8 +133,13 @@ def reactionless_motion(
         coupling = reaction_coupling(robot, q)
         basis = np.linalg.svd(coupling[:, moving])[2][3:].T  # ker K, (m, m - 3)
         jac = generalized_jacobian(robot, q, frame=frame)[:3, moving]
+        reduced = jac @ basis  # (3, m - 3)
+        inverse = np.linalg.pinv(reduced, rcond=1e-8)
         qd = np.zeros(robot.n)
-        qd[moving] = basis @ (np.linalg.pinv(jac @ basis, rcond=1e-8) @ wanted)
+        qd[moving] = basis @ (inverse @ wanted)
+        if centring_gain:
+            descent = -centring_gain * weight * (q[moving] - centre)  # -k_c ∇H, (m,)
+            qd[moving] += basis @ ((basis.T @ descent) - inverse @ (reduced @ (basis.T @ descent)))
         return qd, coupling @ qd
 
     t = np.linspace(0.0, duration, int(np.ceil(duration * rate)) + 1)
@@ -138,3 +160,16 @@ def reactionless_motion(
         raise SpacearmError("the reactionless motion diverged (a singular reaction null space on the way)")
     miss = float(np.linalg.norm(frame_in_inertial(robot, q[-1], com0, frame) - goal))
     return ReactionlessMotion(t, q, qd, np.linalg.norm(turn, axis=1), miss)
+
+
+def _range_centring(robot: FloatingRobot, moving: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Middle ``c`` [rad or m] and ``1 / h²`` of the moving joints' ranges, shape (m,) each (0 without a range).
+
+    ``∇H = (q - c) / h²`` for ``H = ½ Σ ((q_i - c_i) / h_i)²``.
+    """
+    lower, upper, _ = robot.joint_ranges()
+    lower, upper = lower[moving], upper[moving]
+    bounded = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)
+    centre = np.where(bounded, 0.5 * (lower + upper), 0.0)
+    half = np.where(bounded, 0.5 * (upper - lower), 1.0)
+    return centre, np.where(bounded, 1.0 / half**2, 0.0)

@@ -16,7 +16,8 @@ installed package (the live page): no CDN, no network.
 
 The document's layout: ``#spacearm-scene`` (meshcat's ``#meshcat-pane``, and its controls) on
 the left, ``#spacearm-side`` (a bar with the tool-axes button and the time, the sliders, the
-plots) on the right; stacked on a window taller than wide.
+plots) on the right; stacked on a window taller than wide. The satellite-axes button is removed
+by the script when the page data has no ``satellite_axes_path`` (a fixed base).
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ def _layout(live: bool) -> str:
     return (
         '<div id="spacearm-scene"><div id="meshcat-pane"></div></div>'
         '<div id="spacearm-side"><div id="spacearm-bar"><button id="spacearm-axes" type="button">tool axes'
-        f'</button><span id="spacearm-time"></span></div>{sliders}<div id="spacearm-plots"></div></div>'
+        '</button><button id="spacearm-satellite-axes" type="button">satellite axes</button>'
+        f'<span id="spacearm-time"></span></div>{sliders}<div id="spacearm-plots"></div></div>'
     )
 
 
@@ -63,7 +65,8 @@ def static_page(meshcat_html: str, data: dict[str, Any]) -> str:
 
     Args:
         meshcat_html: the result of ``Visualizer.static_html()``.
-        data: ``{"curves": motion_curves(...) or None, "axes_path": [...] or None, "axes_visible": bool}``.
+        data: ``{"curves": motion_curves(...) or None, "axes_path": [...] or None, "axes_visible": bool,
+            "satellite_axes_path": [...] or None}``.
 
     Raises:
         SpacearmRuntimeError: the export has no ``#meshcat-pane`` element to build around (a

@@ -294,11 +294,15 @@ def build_scene(
 
         frame_id = frame_index(robot.model, frame)
 
-    def display(node_vis, q) -> None:  # the robot and the tool axes at one configuration
+    from .satellite_axes import draw_satellite_axes, place_body_axes
+
+    def display(node_vis, q) -> None:  # the robot, the tool axes (and the satellite's) at one configuration
         viz.viewer = node_vis
         viz.display(q)
         pin.updateFramePlacement(shown.model, viz.data, frame_id)
         node_vis[TOOL_AXES_PATH].set_transform(viz.data.oMf[frame_id].homogeneous)
+        if moving:
+            place_body_axes(node_vis, q)
         viz.viewer = vis
 
     def configurations(time):
@@ -332,6 +336,8 @@ def build_scene(
         )
         node.set_transform(tf.translation_matrix(motion.target))
     _draw_axes(vis[TOOL_AXES_PATH], TOOL_AXES_SHARE * float(np.linalg.norm(offset)))
+    if moving:
+        draw_satellite_axes(vis, floating, motion.base_at(motion.t[0]).reshape(7))
     if pose_time is not None:
         display(vis, configurations(pose_time)[0])
         if t_contact is not None:
@@ -353,38 +359,31 @@ def build_scene(
 
 def _draw_axes(node, length: float) -> None:
     """Three cylinders along x (red), y (green), z (blue) of a node's frame, each ``length`` [m] long."""
-    import meshcat.geometry as g
-    import meshcat.transformations as tf
+    from .satellite_axes import draw_axes
 
-    radius = length / 30
-    turns = {
-        "x": tf.rotation_matrix(-np.pi / 2, [0, 0, 1]),
-        "y": np.eye(4),
-        "z": tf.rotation_matrix(np.pi / 2, [1, 0, 0]),
-    }
-    for (name, turn), color in zip(turns.items(), (0xE00000, 0x00B000, 0x0040FF), strict=True):
-        axis = node[name]
-        axis.set_object(g.Cylinder(length, radius), g.MeshLambertMaterial(color=color))
-        axis.set_transform(turn @ tf.translation_matrix([0, length / 2, 0]))  # meshcat's cylinders lie along y
+    draw_axes(node, length)
 
 
-def page_data(robot: Robot, motion: Motion | None, pose_time: float | None = None) -> dict:
-    """What the page's script needs besides the scene: the curves and the tool axes' path.
+def page_data(robot: Robot, motion: Motion | None, pose_time: float | None = None, floating=None) -> dict:
+    """What the page's script needs besides the scene: the curves, the tool axes' and the satellite axes' paths.
 
     Args:
         robot: the robot.
         motion: the motion (``None``: an empty scene).
         pose_time: the time [s] of a still pose (the plots' cursor stays there), or ``None``.
+        floating: the robot on its satellite when the scene moves it (:func:`build_scene`): the
+            page gets the satellite axes' toggle.
 
     Returns:
-        ``{"curves": ..., "axes_path": [...] or None, "axes_visible": True}`` (see
+        ``{"curves": ..., "axes_path": [...] or None, "axes_visible": True, "satellite_axes_path":
+        [...] or None}`` (see
         :func:`~spacearm_pin.viewer.curves.motion_curves`; ``curves["time"]["pose"]`` is
         ``pose_time``); an empty scene has neither.
     """
     from .curves import motion_curves
 
     if motion is None:
-        return {"curves": None, "axes_path": None, "axes_visible": False}
+        return {"curves": None, "axes_path": None, "axes_visible": False, "satellite_axes_path": None}
     curves = motion_curves(motion, robot)
     curves["time"]["pose"] = pose_time
     if motion.contact:  # the page marks the first contact's time on every plot
@@ -394,7 +393,17 @@ def page_data(robot: Robot, motion: Motion | None, pose_time: float | None = Non
         "curves": curves,
         "axes_path": ["meshcat", *TOOL_AXES_PATH.split("/")],
         "axes_visible": True,
+        "satellite_axes_path": satellite_axes_path(motion, floating),
     }
+
+
+def satellite_axes_path(motion: Motion, floating) -> list[str] | None:
+    """The satellite axes' node for the page's toggle, ``None`` when the scene draws none (a fixed base)."""
+    from .satellite_axes import SATELLITE_AXES_PATH
+
+    if floating is None or motion.base_pose is None:
+        return None
+    return ["meshcat", *SATELLITE_AXES_PATH.split("/")]
 
 
 def static_html(
@@ -422,4 +431,4 @@ def static_html(
             vis.window.zmq_socket.close()
     from .page import static_page
 
-    return static_page(html, page_data(robot, motion, pose_time))
+    return static_page(html, page_data(robot, motion, pose_time, floating))

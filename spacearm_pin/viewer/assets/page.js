@@ -1,5 +1,6 @@
 // spacearm view: the curves beside meshcat's 3-D scene, a cursor that follows the animation,
-// click (or drag) on a plot to seek, the tool-axes toggle and, on the live server, joint sliders.
+// click (or drag) on a plot to seek, the tool-axes and satellite-axes toggles and, on the live
+// server, joint sliders.
 //
 // Reads its data from <script id="spacearm-data" type="application/json"> (viewer/curves.py and
 // viewer/page.py) and meshcat's global `viewer` (viewer.animator: time, seek(t), display_progress(t),
@@ -169,18 +170,22 @@
     requestAnimationFrame(tick);
   }
 
-  function toolAxesButton() {
-    const button = document.getElementById("spacearm-axes");
-    if (!button || !D.axes_path) { if (button) button.remove(); return; }
-    let shown = D.axes_visible;
-    const label = () => { button.textContent = shown ? "hide tool axes" : "show tool axes"; };
+  function axesButton(id, path, what, visible) {  // a button that hides and shows a node of the scene
+    const button = document.getElementById(id);
+    if (!button || !path) { if (button) button.remove(); return; }
+    let shown = visible;
+    const label = () => { button.textContent = shown ? `hide ${what}` : `show ${what}`; };
     label();
     button.addEventListener("click", () => {
       shown = !shown;
-      viewer.set_property(D.axes_path, "visible", shown);
+      viewer.set_property(path, "visible", shown);
       viewer.set_dirty();
       label();
     });
+  }
+  function toolAxesButton() {
+    axesButton("spacearm-axes", D.axes_path, "tool axes", D.axes_visible);
+    axesButton("spacearm-satellite-axes", D.satellite_axes_path, "satellite axes", true);
   }
 
   function sliders() {
