@@ -155,9 +155,13 @@ def plan_floating(args: argparse.Namespace) -> int:
     from ..motion.limit_report import limit_report
 
     lower, upper, _ = robot.joint_ranges()
+    moved = np.flatnonzero(np.ptp(motion.q, axis=0) > 0)  # the joints that move (a hand's fingers stay still)
+    moved = moved if len(moved) else np.arange(robot.n)
+    velocity = np.asarray(robot.model.velocityLimit[6:], float)
     limits = limit_report(
-        motion.t, motion.q, motion.qd, lower, upper, np.asarray(robot.model.velocityLimit[6:], float), robot.joint_names
-    )
+        motion.t, motion.q[:, moved], motion.qd[:, moved], lower[moved], upper[moved], velocity[moved],
+        [robot.joint_names[k] for k in moved],
+    )  # fmt: skip
 
     data = {
         "method": args.method, "robot": robot_label(args), "frame": args.frame or robot.tool_frame,
