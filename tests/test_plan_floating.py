@@ -77,6 +77,7 @@ def test_panda_reactionless_through_plan_torques_and_view(capsys, tmp_path):
     code, _, err = run(capsys, "view", out_csv, "--robot", "panda", "--base", "floating", *SATELLITE, "--html", html)
     assert code == 0, err
     assert html.stat().st_size > 10_000
+    assert '"satellite_axes_path":["meshcat","motion","satellite_axes"]' in html.read_text()  # its attitude shown
 
 
 @pytest.mark.parametrize(

@@ -194,3 +194,27 @@ def test_the_browser_shows_the_csv_attitude_and_the_toggle_hides_it(floating_pro
         assert np.sum(np.max(np.abs(before - after), axis=2) > PIXEL_TOL) > 20  # the axes left the picture
     finally:
         page.close()
+
+
+def test_posing_by_hand_puts_the_body_axes_at_the_start_pose(robots):
+    """The live sliders pose the satellite at its start pose: its axes go there too."""
+    from spacearm_pin.viewer.posing import Poser
+    from spacearm_pin.viewer.satellite_axes import BODY_AXES_PATH
+
+    class Recorder:  # stands for the visualizer: the last transform sent to each path
+        def __init__(self, log, path=""):
+            self.log, self.path = log, path
+
+        def __getitem__(self, key):
+            return Recorder(self.log, key)
+
+        def set_transform(self, matrix):
+            self.log[self.path] = np.asarray(matrix)
+
+    arm, floating = robots
+    motion, quats = _turning_motion()
+    log: dict[str, np.ndarray] = {}
+    Poser(arm, motion, floating=floating)(Recorder(log), np.array([0.1, 0.2, 0.3]))
+    np.testing.assert_allclose(log[BODY_AXES_PATH][:3, :3], Rotation.from_quat(quats[0]).as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(log[BODY_AXES_PATH][:3, 3], 0.0, atol=1e-12)
+    assert "spacearm/visuals/base_link_0" in log  # the satellite itself was placed by the same call

@@ -169,6 +169,10 @@ class Poser:
                 transform[:3, :3] = transform[:3, :3] @ np.diag(visual.meshScale)
                 vis[f"spacearm/visuals/{visual.name}"].set_transform(transform)
         vis[TOOL_AXES_PATH].set_transform(data.oMf[self._shown_frame].homogeneous)
+        if self.floating is not None and self.base_pose is not None:  # the satellite's axes where it is posed
+            from .satellite_axes import place_body_axes
+
+            place_body_axes(vis, full)
         position = self.tool_position(q)
         return {
             "q": [float(x) for x in q],
