@@ -14,7 +14,8 @@ The joints beyond six (the Panda's seventh, more on longer arms) are free once t
 the attitude are met: a secondary task keeps them inside their ranges where it can (gradient
 projection, Liégeois): ``q̇ += N (I - (J*_p N)⁺ J*_p N) Nᵀ z`` with ``z = -k_c ∇H``, ``H(q) =
 ½ Σ ((q_i - c_i) / h_i)²`` (``c_i`` the middle and ``h_i`` the half-width of joint i's range,
-joints without a finite range left out) and ``k_c`` :data:`CENTRING_GAIN`. The projector is the
+joints without a finite range left out), ``k_c`` :data:`CENTRING_GAIN`, each entry of ``z`` held
+within :data:`CENTRING_RATE_SHARE` of the joint's velocity limit. The projector is the
 orthogonal one onto ``ker [J*_p; K]``: the added rates neither move the frame nor turn the
 satellite, so the attitude is held to the same precision. It is a gradient, not a constraint:
 a goal whose null-space motion must cross a limit still crosses it (the command reports it).
@@ -40,6 +41,9 @@ MIN_JOINTS = 6
 #: at the end of its range, alone in that null space, is drawn back at ``k_c / h`` [rad/s]
 #: (``h`` its half-width: 0.7 rad/s on the Panda's joint 4). 0 gives the least-norm motion.
 CENTRING_GAIN = 1.0
+#: Each joint's entry of ``-k_c ∇H`` is held within this share of its velocity limit (a joint of
+#: a narrow range would otherwise be driven faster than the limits the timing is slowed down for).
+CENTRING_RATE_SHARE = 0.5
 
 
 def reaction_coupling(robot: FloatingRobot, q: np.ndarray) -> np.ndarray:
@@ -123,6 +127,8 @@ def reactionless_motion(
     p0 = frame_in_inertial(robot, q0, com0, frame)
     goal = np.asarray(goal, dtype=float)
     centre, weight = _range_centring(robot, moving)
+    limit = np.asarray(robot.model.velocityLimit[6:], dtype=float)[moving]
+    cap = np.where(np.isfinite(limit) & (limit > 0), CENTRING_RATE_SHARE * limit, np.inf)
 
     def rates(time: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         s = min(max(time / duration, 0.0), 1.0)
@@ -138,7 +144,7 @@ def reactionless_motion(
         qd = np.zeros(robot.n)
         qd[moving] = basis @ (inverse @ wanted)
         if centring_gain:
-            descent = -centring_gain * weight * (q[moving] - centre)  # -k_c ∇H, (m,)
+            descent = np.clip(-centring_gain * weight * (q[moving] - centre), -cap, cap)  # -k_c ∇H, (m,)
             qd[moving] += basis @ ((basis.T @ descent) - inverse @ (reduced @ (basis.T @ descent)))
         return qd, coupling @ qd
 
