@@ -1,7 +1,8 @@
 """The scene: the arm from its URDF visuals and the motion as a meshcat animation.
 
 Also the tool path, waypoints and planner points as spheres, the capture tolerance as a
-translucent sphere.
+translucent sphere; with the satellite free, its body axes and the inertial axes
+(:mod:`~spacearm_pin.viewer.satellite_axes`).
 
 Motions come from a profile CSV as written by ``spacearm torques`` or ``spacearm simulate``
 (at least ``t,q1,q2,q3``), or from :func:`demo_motion`.
