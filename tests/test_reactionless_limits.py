@@ -129,3 +129,14 @@ def test_limit_report_by_hand():
     inside = limit_report(t, 0.5 * q[:, :1], 0.4 * qd[:, :1], np.array([-1.0]), np.array([1.0]), np.array([1.0]), ["a"])
     assert inside.ok and inside.range_excess == pytest.approx(-0.4) and inside.range_time_s is None
     assert inside.velocity_ratio == pytest.approx(0.8)
+
+
+def test_limit_report_without_ranges_and_a_bad_gain(panda):
+    from spacearm_pin.exceptions import SpacearmError
+
+    t, q = np.array([0.0, 1.0]), np.array([[0.0], [7.0]])
+    report = limit_report(t, q, q, np.array([-np.inf]), np.array([np.inf]), np.array([np.inf]), ["c"])
+    assert report.ok and report.range_joint is None and json.dumps(report.to_dict(), allow_nan=False)
+    assert "no joint that moves has a finite range" in report.line()
+    with pytest.raises(SpacearmError, match="centring_gain -1"):
+        reactionless.reactionless_motion(panda, Q0, _goal(panda), 1.0, centring_gain=-1.0)

@@ -25,8 +25,10 @@ class LimitReport:
     Attributes:
         within_ranges: every joint inside its range at every row (within :data:`RANGE_TOL`).
         within_velocity: every joint rate within its velocity limit at every row (:data:`VELOCITY_TOL`).
-        range_joint: the joint (name) that goes farthest past its range (or comes nearest its end).
-        range_excess: how far it goes past [rad or m]; negative: its smallest distance to the end.
+        range_joint: the joint (name) that goes farthest past its range (or comes nearest its end);
+            ``None`` when no joint has a finite range.
+        range_excess: how far it goes past [rad or m]; negative: its smallest distance to the end
+            (``None`` with ``range_joint``).
         range_time_s: the first time [s] a joint is outside its range, ``None`` when none is.
         velocity_joint: the joint (name) with the largest rate against its limit.
         velocity_ratio: that joint's peak ``|q̇| / limit`` (above 1: over the limit).
@@ -35,7 +37,7 @@ class LimitReport:
     within_ranges: bool
     within_velocity: bool
     range_joint: str | None
-    range_excess: float
+    range_excess: float | None
     range_time_s: float | None
     velocity_joint: str | None
     velocity_ratio: float
@@ -55,7 +57,9 @@ class LimitReport:
 
     def line(self) -> str:
         """One line for the summary."""
-        if self.within_ranges:
+        if self.range_joint is None or self.range_excess is None:
+            ranges = "no joint that moves has a finite range"
+        elif self.within_ranges:
             nearest = f"{self.range_joint} comes nearest: {-self.range_excess:.3g} from its end"
             ranges = f"within the joint ranges ({nearest})"
         else:
@@ -93,7 +97,9 @@ def limit_report(
     q, qd = np.atleast_2d(q), np.atleast_2d(qd)
     bounded = np.isfinite(lower) & np.isfinite(upper)
     excess = np.where(bounded, np.maximum(q - upper, lower - q), -np.inf)  # (N, n)
-    range_joint, range_excess, range_time = None, -np.inf, None
+    range_joint: str | None = None
+    range_excess: float | None = None
+    range_time = None
     if np.any(bounded):
         worst = int(np.argmax(excess.max(axis=0)))
         range_joint, range_excess = names[worst], float(excess[:, worst].max())
@@ -105,7 +111,8 @@ def limit_report(
     if np.any(limited):
         worst = int(np.argmax(ratio.max(axis=0)))
         velocity_joint, velocity_ratio = names[worst], float(ratio[:, worst].max())
+    within_ranges = range_excess is None or range_excess <= RANGE_TOL
     return LimitReport(
-        range_excess <= RANGE_TOL, velocity_ratio <= 1.0 + VELOCITY_TOL, range_joint, range_excess, range_time,
+        within_ranges, velocity_ratio <= 1.0 + VELOCITY_TOL, range_joint, range_excess, range_time,
         velocity_joint, velocity_ratio,
     )  # fmt: skip

@@ -114,8 +114,11 @@ def reactionless_motion(
         The :class:`ReactionlessMotion`.
 
     Raises:
-        SpacearmError: fewer than :data:`MIN_JOINTS` moving joints.
+        SpacearmError: fewer than :data:`MIN_JOINTS` moving joints, a negative or non-finite
+            ``centring_gain``.
     """
+    if not (np.isfinite(centring_gain) and centring_gain >= 0):
+        raise SpacearmError(f"centring_gain {centring_gain!r}: expected a finite gain >= 0 rad^2/s (0: least-norm)")
     moving = np.arange(robot.n) if joints is None else np.asarray(joints, dtype=int)
     if len(moving) < MIN_JOINTS:
         raise SpacearmError(
