@@ -86,7 +86,7 @@ def _plan(capsys, monkeypatch, panda, tmp_path, *, least_norm: bool):
 
     monkeypatch.setattr(plan_floating, "_start", lambda args, robot, attitude: Q0.copy())
     if least_norm:
-        plain = functools.partial(reactionless.reactionless_motion, centring_gain=0.0)
+        plain = functools.partial(reactionless.reactionless_motion, centring_gain=0.0, clearance_gain=0.0)
         monkeypatch.setattr(reactionless, "reactionless_motion", plain)
     goal = ",".join(f"{x:.6f}" for x in _goal(panda))
     out = tmp_path / "plan.csv"

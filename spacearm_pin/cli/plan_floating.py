@@ -66,7 +66,8 @@ def _moving_joints(robot) -> Any:
     return np.array([j.idx_v - 6 for j in joints if not j.shortname().startswith("JointModelP")], dtype=int)
 
 
-def _reactionless(robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
+def _reactionless(robot, q0, goal, frame, collision=None) -> tuple[Any, dict[str, Any]]:
+    """The reactionless motion slowed down for the velocity limits, ``collision``'s near pairs pushed apart."""
     import numpy as np
     import pinocchio as pin
 
@@ -82,7 +83,7 @@ def _reactionless(robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
     limits = np.asarray(robot.model.velocityLimit[6:], dtype=float)
     for _ in range(SLOWDOWN_TRIES):
         motion = reactionless_motion(
-            robot, q0, goal, duration, rate=PLAN_RATE, frame=frame, joints=_moving_joints(robot)
+            robot, q0, goal, duration, rate=PLAN_RATE, frame=frame, joints=_moving_joints(robot), collision=collision
         )
         over = float(np.max(np.abs(motion.qd) / limits))
         if over <= 1.0:
@@ -138,7 +139,9 @@ def plan_floating(args: argparse.Namespace) -> int:
     begun, begun_cpu = time.perf_counter(), time.process_time()
     with quiet_floating_point():
         if args.method == "reactionless":
-            motion, planner = _reactionless(robot, q0, goal, args.frame)
+            from .contacts import contact_model
+
+            motion, planner = _reactionless(robot, q0, goal, args.frame, contact_model(args, motion_robot(args)))
         else:
             motion, planner = _min_rotation(args, robot, q0, goal, args.frame)
         planning_s, planning_cpu_s = time.perf_counter() - begun, time.process_time() - begun_cpu

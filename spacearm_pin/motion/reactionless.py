@@ -19,11 +19,15 @@ within :data:`CENTRING_RATE_SHARE` of the joint's velocity limit. The projector 
 orthogonal one onto ``ker [J*_p; K]``: the added rates neither move the frame nor turn the
 satellite, so the attitude is held to the same precision. It is a gradient, not a constraint:
 a goal whose null-space motion must cross a limit still crosses it (the command reports it).
+Given the robot's collision model, the pairs of bodies closer than 5 cm are pushed apart in the
+same null space (:mod:`~spacearm_pin.motion.null_space_clearance`: ``z`` gains the gradient of
+their distances), also a gradient, not a guarantee (the contact sweep reports what is left).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -32,6 +36,10 @@ from ..exceptions import SpacearmError
 from ..model.floating import FloatingRobot
 from ..model.floating_dynamics import _blocks, generalized_jacobian
 from ..model.floating_state import full_configuration
+from .null_space_clearance import CLEARANCE_GAIN, clearance_ascent
+
+if TYPE_CHECKING:
+    from ..model.collision import CollisionModel
 
 #: Gain [1/s] of the correction toward the reference line (the integrator's drift only).
 TRACKING_GAIN = 5.0
@@ -96,6 +104,8 @@ def reactionless_motion(
     frame: str | None = None,
     joints: np.ndarray | None = None,
     centring_gain: float = CENTRING_GAIN,
+    collision: CollisionModel | None = None,
+    clearance_gain: float = CLEARANCE_GAIN,
 ) -> ReactionlessMotion:
     """Move the frame's origin on a straight inertial line to ``goal`` without turning the satellite.
 
@@ -109,6 +119,11 @@ def reactionless_motion(
         joints: indices of the joints that move (default all; e.g. a hand's fingers left out).
         centring_gain: ``k_c`` [rad²/s] of the joint-range centring in the null space
             (:data:`CENTRING_GAIN`; 0: the least-norm reactionless motion).
+        collision: the robot's collision model: its pairs nearer than
+            :data:`~spacearm_pin.motion.null_space_clearance.CLEARANCE_ACTIVE` are pushed apart in
+            the same null space (``None``: not).
+        clearance_gain: ``k_d`` [rad²/(m s)] of that push
+            (:data:`~spacearm_pin.motion.null_space_clearance.CLEARANCE_GAIN`).
 
     Returns:
         The :class:`ReactionlessMotion`.
@@ -117,8 +132,9 @@ def reactionless_motion(
         SpacearmError: fewer than :data:`MIN_JOINTS` moving joints, a negative or non-finite
             ``centring_gain``.
     """
-    if not (np.isfinite(centring_gain) and centring_gain >= 0):
-        raise SpacearmError(f"centring_gain {centring_gain!r}: expected a finite gain >= 0 rad^2/s (0: least-norm)")
+    for name, gain in (("centring_gain", centring_gain), ("clearance_gain", clearance_gain)):
+        if not (np.isfinite(gain) and gain >= 0):
+            raise SpacearmError(f"{name} {gain!r}: expected a finite gain >= 0 (0: none)")
     moving = np.arange(robot.n) if joints is None else np.asarray(joints, dtype=int)
     if len(moving) < MIN_JOINTS:
         raise SpacearmError(
@@ -146,8 +162,11 @@ def reactionless_motion(
         inverse = np.linalg.pinv(reduced, rcond=1e-8)
         qd = np.zeros(robot.n)
         qd[moving] = basis @ (inverse @ wanted)
-        if centring_gain:
-            descent = np.clip(-centring_gain * weight * (q[moving] - centre), -cap, cap)  # -k_c ∇H, (m,)
+        if centring_gain or (collision is not None and clearance_gain):
+            descent = -centring_gain * weight * (q[moving] - centre)  # -k_c ∇H, (m,)
+            if collision is not None and clearance_gain:
+                descent = descent + clearance_ascent(collision, q, clearance_gain)[moving]
+            descent = np.clip(descent, -cap, cap)
             qd[moving] += basis @ ((basis.T @ descent) - inverse @ (reduced @ (basis.T @ descent)))
         return qd, coupling @ qd
 
