@@ -29,12 +29,15 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
-def distance_gradients(collision: CollisionModel, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def distance_gradients(
+    collision: CollisionModel, angles: np.ndarray, below: float = np.inf
+) -> tuple[np.ndarray, np.ndarray]:
     """Each checked pair's distance and its gradient in the joints.
 
     Args:
         collision: the robot's collision model.
         angles: joint positions [rad or m], shape (nv,).
+        below: the gradient only of the pairs nearer than this [m] (the others' rows are zero).
 
     Returns:
         ``(distances, gradients)``: shape (pairs,) [m] (negative: the penetration depth) and
@@ -43,11 +46,14 @@ def distance_gradients(collision: CollisionModel, angles: np.ndarray) -> tuple[n
     model, data, geometry, geometry_data = collision.model, collision.data, collision.geometry, collision.geometry_data
     q = collision.configuration(angles)
     pin.computeDistances(model, data, geometry, geometry_data, q)
-    pin.computeJointJacobians(model, data, q)
-    distances = np.empty(len(geometry.collisionPairs))
+    results = geometry_data.distanceResults
+    distances = np.array([result.min_distance for result in results], dtype=float)
     gradients = np.zeros((len(distances), model.nv))
-    for k, (pair, result) in enumerate(zip(geometry.collisionPairs, geometry_data.distanceResults, strict=True)):
-        distances[k] = result.min_distance
+    near = np.flatnonzero(distances < below)
+    if len(near):
+        pin.computeJointJacobians(model, data, q)
+    for k in near:
+        pair, result = geometry.collisionPairs[int(k)], results[int(k)]
         rows = []
         for index, point in ((pair.first, result.getNearestPoint1()), (pair.second, result.getNearestPoint2())):
             joint = geometry.geometryObjects[index].parentJoint
@@ -68,6 +74,6 @@ def clearance_ascent(
         gain: ``k_d`` [rad²/(m s)].
         active: ``d_active`` [m].
     """
-    distances, gradients = distance_gradients(collision, angles)
+    distances, gradients = distance_gradients(collision, angles, below=active)
     near = distances < active
     return gain * ((1.0 - distances[near] / active) @ gradients[near])
