@@ -66,7 +66,8 @@ def _moving_joints(robot) -> Any:
     return np.array([j.idx_v - 6 for j in joints if not j.shortname().startswith("JointModelP")], dtype=int)
 
 
-def _reactionless(robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
+def _reactionless(robot, q0, goal, frame, collision=None) -> tuple[Any, dict[str, Any]]:
+    """The reactionless motion slowed down for the velocity limits, ``collision``'s near pairs pushed apart."""
     import numpy as np
     import pinocchio as pin
 
@@ -82,7 +83,7 @@ def _reactionless(robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
     limits = np.asarray(robot.model.velocityLimit[6:], dtype=float)
     for _ in range(SLOWDOWN_TRIES):
         motion = reactionless_motion(
-            robot, q0, goal, duration, rate=PLAN_RATE, frame=frame, joints=_moving_joints(robot)
+            robot, q0, goal, duration, rate=PLAN_RATE, frame=frame, joints=_moving_joints(robot), collision=collision
         )
         over = float(np.max(np.abs(motion.qd) / limits))
         if over <= 1.0:
@@ -138,7 +139,9 @@ def plan_floating(args: argparse.Namespace) -> int:
     begun, begun_cpu = time.perf_counter(), time.process_time()
     with quiet_floating_point():
         if args.method == "reactionless":
-            motion, planner = _reactionless(robot, q0, goal, args.frame)
+            from .contacts import contact_model
+
+            motion, planner = _reactionless(robot, q0, goal, args.frame, contact_model(args, motion_robot(args)))
         else:
             motion, planner = _min_rotation(args, robot, q0, goal, args.frame)
         planning_s, planning_cpu_s = time.perf_counter() - begun, time.process_time() - begun_cpu
@@ -152,6 +155,16 @@ def plan_floating(args: argparse.Namespace) -> int:
         sweep.feed(motion.t, motion.q)
     contacts = contact_summary(sweep)
     from ..model.limits import CAPTURE_TOLERANCE
+    from ..motion.limit_report import limit_report
+
+    lower, upper, _ = robot.joint_ranges()
+    moved = np.flatnonzero(np.ptp(motion.q, axis=0) > 0)  # the joints that move (a hand's fingers stay still)
+    moved = moved if len(moved) else np.arange(robot.n)
+    velocity = np.asarray(robot.model.velocityLimit[6:], float)
+    limits = limit_report(
+        motion.t, motion.q[:, moved], motion.qd[:, moved], lower[moved], upper[moved], velocity[moved],
+        [robot.joint_names[k] for k in moved],
+    )  # fmt: skip
 
     data = {
         "method": args.method, "robot": robot_label(args), "frame": args.frame or robot.tool_frame,
@@ -159,7 +172,7 @@ def plan_floating(args: argparse.Namespace) -> int:
         "satellite": robot.satellite.to_dict(), "planning_s": planning_s, "planning_cpu_s": planning_cpu_s,
         **flown.summary(),
         "captured": flown.miss_m <= CAPTURE_TOLERANCE, "capture_tolerance_m": CAPTURE_TOLERANCE,
-        "planner": planner, "fixed_base_plan": fixed.summary(), **contacts,
+        "planner": planner, "limits": limits.to_dict(), "fixed_base_plan": fixed.summary(), **contacts,
     }  # fmt: skip
     if args.out:
         write_table_csv(args.out, flown.columns, flown.table)
@@ -169,8 +182,9 @@ def plan_floating(args: argparse.Namespace) -> int:
         print(json_text(data))
     else:
         print(_text(data))
+        print(limits.line())
         print(contact_lines(contacts, args.strict))
-    return 1 if args.strict and (touched(contacts) or not data["captured"]) else 0
+    return 1 if args.strict and (touched(contacts) or not data["captured"] or not limits.ok) else 0
 
 
 def _text(data: dict[str, Any]) -> str:
