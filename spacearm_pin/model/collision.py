@@ -12,7 +12,8 @@ Distances are coal's signed distances [m] (negative: the penetration depth, GJK/
 geometries (a mesh is taken as its convex hull: 100 times faster than the mesh's own
 distance, and conservative, a contact is never missed, one inside a mesh's concavity may be
 reported), in the base frame of the fixed-base model; the satellite's free motion moves every
-body rigidly, so a contact depends on the joint angles only.
+body rigidly, so a contact depends on the joint angles only. Each distance is a function of the
+configuration alone, not of the evaluations before it (:func:`stateless_geometry_data`).
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ class CollisionModel:
 
     def __post_init__(self) -> None:
         self.data = self.model.createData()
-        self.geometry_data = pin.GeometryData(self.geometry)
+        self.geometry_data = stateless_geometry_data(self.geometry)
 
     @property
     def pair_count(self) -> int:
@@ -95,6 +96,15 @@ class CollisionModel:
         pin.computeDistances(self.model, self.data, self.geometry, self.geometry_data, q)
         return np.array([r.min_distance for r in self.geometry_data.distanceResults], dtype=float)
 
+    def pair_distance(self, angles: np.ndarray, pair: int) -> float:
+        """Signed distance [m] of checked pair ``pair`` alone at joint angles ``angles``, shape (nv,).
+
+        The same number as ``distances(angles)[pair]``, for half the time on the arm's 8 pairs.
+        """
+        q = self.configuration(angles)
+        pin.updateGeometryPlacements(self.model, self.data, self.geometry, self.geometry_data, q)
+        return float(pin.computeDistance(self.geometry, self.geometry_data, pair).min_distance)
+
     def summary(self) -> dict[str, object]:
         """JSON-ready: the checked pairs, the excluded ones and their reasons, the source."""
         return {
@@ -103,6 +113,24 @@ class CollisionModel:
             "excluded_pairs": [e.to_dict() for e in self.excluded],
             "pairs_source": self.source,
         }
+
+
+def stateless_geometry_data(geometry: pin.GeometryModel) -> pin.GeometryData:
+    """Pinocchio's ``GeometryData`` whose distances depend on the configuration alone.
+
+    Pinocchio asks coal to start each pair's GJK from that pair's previous result; the distance
+    found then depends, within coal's tolerance (about 1e-6 m on a penetration depth), on what
+    was evaluated before. Without that cache the same configuration gives the same bits whatever
+    the order of the evaluations (the sweep's bisection, the blocks of a stream, earlier motions).
+    """
+    import warnings
+
+    data = pin.GeometryData(geometry)
+    with warnings.catch_warnings():  # coal deprecates the flag in favour of gjk_initial_guess, already the default
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for request in data.distanceRequests:
+            request.enable_cached_gjk_guess = False
+    return data
 
 
 def _collision_names(path: Path) -> dict[str, list[str | None]]:

@@ -62,7 +62,8 @@ class ContactReport:
     Attributes:
         collision: the checked model (pairs, exclusions).
         first: the first contact, or ``None``.
-        evaluations: distance evaluations (each of every checked pair).
+        evaluations: distance evaluations (each of every checked pair; while the first contact's depth
+            is followed, of its pair alone).
         resolution_m: :data:`RESOLUTION_M` as used.
     """
 
@@ -137,9 +138,9 @@ class ContactSweep:
             q: joint angles [rad or m], shape (rows, nv).
         """
         t = np.asarray(t, dtype=float)
-        q = np.asarray(q, dtype=float).reshape(len(t), -1)
         if len(t) == 0 or self.collision.pair_count == 0:
             return
+        q = np.asarray(q, dtype=float).reshape(len(t), -1)
         if self._open is not None:
             self._follow(q)
             return
@@ -218,17 +219,22 @@ class ContactSweep:
         self.first = Contact(a, b, geometries, float(t), self._depth, np.array(q, dtype=float))
 
     def _follow(self, q: np.ndarray) -> None:
-        """The contact's depth at the rows after it, while it lasts."""
+        """The contact's depth at the rows after it, while it lasts (the open pair only, not every row)."""
         if self._open is None or self.first is None:
             return
-        for row in q:
-            d = float(self._distances(row)[self._open])
-            if (d > 0.0 and self._depth > 0.0) or d >= self.resolution:
-                self._open = None
-                break
-            self._depth = max(self._depth, -d)
         from dataclasses import replace
 
+        from .contact_follow import follow_contact
+
+        pair, rows = self._open, np.asarray(q, dtype=float)
+        found = follow_contact(
+            lambda i: self.collision.pair_distance(rows[i], pair), self.collision.levers[pair], rows, self._depth,
+            self.resolution,
+        )  # fmt: skip
+        self.evaluations += found.evaluations
+        self._depth = found.depth_m
+        if found.end is not None:
+            self._open = None
         self.first = replace(self.first, depth_m=self._depth)
 
     def report(self) -> ContactReport:
