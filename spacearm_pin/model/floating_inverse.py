@@ -44,8 +44,9 @@ _UPPER_COL = np.maximum.outer(np.arange(3), np.arange(3))
 
 def _reduced_inertia(mass: np.ndarray, solved: np.ndarray) -> np.ndarray:
     """``H* = H_mm - H_bm^T S`` (N, n, n) from CRBA matrices (N, nv, nv; upper triangles) and ``S = H_b^-1 H_bm``."""
-    h_mm = mass[:, BASE_NV:, BASE_NV:]
-    h_mm = np.triu(h_mm) + np.swapaxes(np.triu(h_mm, 1), 1, 2)  # CRBA fills the upper triangle
+    n = mass.shape[1] - BASE_NV
+    row, col = np.minimum.outer(np.arange(n), np.arange(n)), np.maximum.outer(np.arange(n), np.arange(n))
+    h_mm = mass[:, BASE_NV + row, BASE_NV + col]  # CRBA fills the upper triangle: read it both ways
     return h_mm - np.swapaxes(mass[:, :BASE_NV, BASE_NV:], 1, 2) @ solved
 
 
@@ -118,19 +119,64 @@ class ReducedInverseDynamics:
         With ``S = H_b^-1 H_bm`` (N, 6, n): ``v_b = -S qd``, ``a_b = -H_b^-1 f_b``,
         ``tau = f_m - S^T f_b`` (``H_b`` is symmetric) and ``H* = H_mm - H_bm^T S``.
         """
+        prepared = self._prepare_chunk(q, qd, qdd)
+        return self._finish_chunk(prepared, self._rnea_chunk(prepared), with_inertia)
+
+    def _prepare_chunk(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The CRBA blocks of a chunk and the RNEA's inputs: ``(mass, h_b_inv, S, v_b, q_full^T, v^T, a^T)``."""
         q_full, mass, h_b_inv, solved = self._blocks(q)
         n_states, nv = mass.shape[:2]
         v_b = -np.einsum("nij,nj->ni", solved, qd)
         v_full = np.ascontiguousarray(np.concatenate([v_b, qd], axis=1).T)
         a_full = np.zeros((nv, n_states))
         a_full[BASE_NV:] = qdd.T
-        forces = np.empty((nv, n_states))
-        pin.rneaInParallel(self.jobs, self.pool, np.ascontiguousarray(q_full.T), v_full, a_full, forces)
+        return mass, h_b_inv, solved, v_b, np.ascontiguousarray(q_full.T), v_full, a_full
+
+    def _rnea_chunk(self, prepared: tuple[np.ndarray, ...]) -> np.ndarray:
+        """The full system's RNEA at the prepared states, shape (nv, N) (Pinocchio releases the GIL)."""
+        q_t, v_full, a_full = prepared[4:]
+        forces = np.empty_like(a_full)
+        pin.rneaInParallel(self.jobs, self.pool, q_t, v_full, a_full, forces)
+        return forces
+
+    def _finish_chunk(
+        self, prepared: tuple[np.ndarray, ...], forces: np.ndarray, with_inertia: bool
+    ) -> tuple[Any, ...]:
+        mass, h_b_inv, solved, v_b = prepared[:4]
         f_b = forces[:BASE_NV].T
         tau = forces[BASE_NV:].T - np.einsum("nij,ni->nj", solved, f_b)
         if not with_inertia:
             return tau, v_b, -np.einsum("nij,nj->ni", h_b_inv, f_b)
         return tau, v_b, None, _reduced_inertia(mass, solved)
+
+    def _pipelined_chunks(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, with_inertia: bool) -> list[tuple]:
+        """:meth:`_solve_chunk` of every chunk, in order; one chunk's RNEA runs while the next one's CRBA loop does.
+
+        The CRBA loop holds the GIL (one Pinocchio call per state); the batched RNEA does not, nor
+        do numpy's loops over the chunk's arrays: on a second core they cost little wall time. The
+        same arrays and the same operations as chunk by chunk.
+        """
+        starts = range(0, len(q), CHUNK)
+        if len(starts) < 2:
+            return [
+                self._solve_chunk(q[i : i + CHUNK], qd[i : i + CHUNK], qdd[i : i + CHUNK], with_inertia) for i in starts
+            ]
+        from concurrent.futures import Future, ThreadPoolExecutor
+
+        def rest(prepared: tuple[np.ndarray, ...]) -> tuple[Any, ...]:
+            return self._finish_chunk(prepared, self._rnea_chunk(prepared), with_inertia)
+
+        out: list[tuple[Any, ...]] = []
+        with ThreadPoolExecutor(max_workers=1) as worker:
+            pending: list[Future] = []
+            for i in starts:  # at most two chunks in flight: the memory stays that of two chunks
+                pending.append(
+                    worker.submit(rest, self._prepare_chunk(q[i : i + CHUNK], qd[i : i + CHUNK], qdd[i : i + CHUNK]))
+                )
+                if len(pending) > 1:
+                    out.append(pending.pop(0).result())
+            out.extend(future.result() for future in pending)
+        return out
 
     def _blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
         """Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), ``H_b^-1``, ``H_b^-1 H_bm``.
@@ -207,11 +253,11 @@ class ReducedInverseDynamics:
         """
         q, qd, qdd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
         total, velocity = [], []
-        for i in range(0, len(q), CHUNK):
-            chunk = slice(i, i + CHUNK)
-            tau, _, _, inertia = self._solve_chunk(q[chunk], qd[chunk], qdd[chunk], with_inertia=True)
+        for i, (tau, _, _, inertia) in zip(
+            range(0, len(q), CHUNK), self._pipelined_chunks(q, qd, qdd, True), strict=True
+        ):
             total.append(tau)
-            velocity.append(tau - np.einsum("nij,nj->ni", inertia, qdd[chunk]))
+            velocity.append(tau - np.einsum("nij,nj->ni", inertia, qdd[i : i + CHUNK]))
         empty = np.zeros((0, self.robot.n))
         return (np.concatenate(total), np.concatenate(velocity)) if total else (empty, empty)
 
