@@ -197,6 +197,16 @@ def script_seconds(script: str, *args: str) -> float:
     return time.perf_counter() - start
 
 
+def _script_cpu(script: str, *args: str) -> float:
+    """CPU time [s] (user + system) of ``python -c SCRIPT ARGS``."""
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    script_seconds(script, *args)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 def _peak_rss_mb(argv: list[str]) -> tuple[float, float]:
     """Wall time [s] and peak resident memory [MB] of a whole ``spacearm`` process."""
     import resource
@@ -240,6 +250,11 @@ def bench_torques(repeat: int) -> list[str]:
     lines.append(
         f"CPU time of the same processes: fixed base {cpu_fixed:.2f} s, --base floating {cpu_floating:.2f} s = "
         f"{cpu_floating / cpu_fixed:.2f}x (target 2x)"
+    )
+    cpu_bare = min(_script_cpu(BARE_RNEA_SCRIPT, str(default_urdf_path()), str(samples)) for _ in range(repeat))
+    lines.append(
+        f"CPU time of the bare RNEA process {cpu_bare:.3f} s: the fixed base's {cpu_fixed / cpu_bare:.2f}x "
+        "(a loaded machine inflates wall times, CPU times less)"
     )
     robot_waypoints = folder / "r.csv"
     robot_waypoints.write_text(ROBOT_WAYPOINTS)

@@ -124,7 +124,11 @@ class ReducedInverseDynamics:
 
     def _prepare_chunk(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tuple[np.ndarray, ...]:
         """The CRBA blocks of a chunk and the RNEA's inputs: ``(mass, h_b_inv, S, v_b, q_full^T, v^T, a^T)``."""
-        q_full, mass, h_b_inv, solved = self._blocks(q)
+        return self._inputs(self._blocks(q), qd, qdd)
+
+    @staticmethod
+    def _inputs(blocks: tuple[np.ndarray, ...], qd: np.ndarray, qdd: np.ndarray) -> tuple[np.ndarray, ...]:
+        q_full, mass, h_b_inv, solved = blocks
         n_states, nv = mass.shape[:2]
         v_b = -np.einsum("nij,nj->ni", solved, qd)
         v_full = np.ascontiguousarray(np.concatenate([v_b, qd], axis=1).T)
@@ -152,9 +156,10 @@ class ReducedInverseDynamics:
     def _pipelined_chunks(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, with_inertia: bool) -> list[tuple]:
         """:meth:`_solve_chunk` of every chunk, in order; one chunk's RNEA runs while the next one's CRBA loop does.
 
-        The CRBA loop holds the GIL (one Pinocchio call per state); the batched RNEA does not, nor
-        do numpy's loops over the chunk's arrays: on a second core they cost little wall time. The
-        same arrays and the same operations as chunk by chunk.
+        The CRBA loop holds the GIL (one Pinocchio call per state): this thread runs it and nothing
+        else. The batched RNEA does not hold the GIL, nor do numpy's loops over a chunk's arrays:
+        they run in a worker thread, on a second core at little wall time. The same arrays and the
+        same operations as chunk by chunk (the chunks' blocks are not cached: every state is new).
         """
         starts = range(0, len(q), CHUNK)
         if len(starts) < 2:
@@ -163,16 +168,16 @@ class ReducedInverseDynamics:
             ]
         from concurrent.futures import Future, ThreadPoolExecutor
 
-        def rest(prepared: tuple[np.ndarray, ...]) -> tuple[Any, ...]:
+        def rest(matrices: tuple[np.ndarray, ...], qd: np.ndarray, qdd: np.ndarray) -> tuple[Any, ...]:
+            prepared = self._inputs(self._blocks_from(*matrices), qd, qdd)
             return self._finish_chunk(prepared, self._rnea_chunk(prepared), with_inertia)
 
         out: list[tuple[Any, ...]] = []
         with ThreadPoolExecutor(max_workers=1) as worker:
             pending: list[Future] = []
             for i in starts:  # at most two chunks in flight: the memory stays that of two chunks
-                pending.append(
-                    worker.submit(rest, self._prepare_chunk(q[i : i + CHUNK], qd[i : i + CHUNK], qdd[i : i + CHUNK]))
-                )
+                part = slice(i, i + CHUNK)
+                pending.append(worker.submit(rest, self._crba_matrices(q[part]), qd[part], qdd[part]))
                 if len(pending) > 1:
                     out.append(pending.pop(0).result())
             out.extend(future.result() for future in pending)
@@ -196,6 +201,15 @@ class ReducedInverseDynamics:
         return found
 
     def _compute_blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
+        return self._blocks_from(*self._crba_matrices(q))
+
+    def _crba_matrices(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The CRBA loop, one Pinocchio call per state (it holds the GIL).
+
+        Returns:
+            Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), and with
+            :attr:`exact` the composite's masses (N,), ``[c]x`` (N, 3, 3) and ``I_C`` (N, 3, 3).
+        """
         q_full = full_configuration(self.robot, q)
         model, data, crba = self.robot.model, self._data, pin.crba
         mass = np.empty((len(q_full), model.nv, model.nv))
@@ -205,9 +219,17 @@ class ReducedInverseDynamics:
                 mass[i] = crba(model, data, qf)
                 system = data.Ycrb[1]
                 masses[i], skew[i], inertias[i] = system.mass, pin.skew(system.lever), system.inertia
+            return q_full, mass, masses, skew, inertias
+        for i, qf in enumerate(q_full):
+            mass[i] = crba(model, data, qf)
+        return q_full, mass
+
+    @staticmethod
+    def _blocks_from(q_full: np.ndarray, mass: np.ndarray, *composite: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(q_full, mass, H_b^-1, H_b^-1 H_bm)`` from :meth:`_crba_matrices`."""
+        if composite:
+            masses, skew, inertias = composite
         else:  # read back from H_b (upper triangle): m, [c]x = -H_b[:3, 3:] / m, I_C = I_O + m [c]x [c]x
-            for i, qf in enumerate(q_full):
-                mass[i] = crba(model, data, qf)
             masses = mass[:, 0, 0]
             skew = -mass[:, 0:3, 3:6] / masses[:, None, None]
             inertias = mass[:, 3 + _UPPER_ROW, 3 + _UPPER_COL] + masses[:, None, None] * skew @ skew
