@@ -271,7 +271,9 @@ class ReducedInverseDynamics:
         """Torques at ``qdd`` and their velocity part ``c* = tau - H* qdd``, each (N, n).
 
         One CRBA and one RNEA per state: the inertial part ``H* qdd`` comes from the CRBA's blocks
-        (``H* = H_mm - H_bm^T H_b^-1 H_bm``), not from a second RNEA at zero acceleration.
+        (``H* = H_mm - H_bm^T H_b^-1 H_bm``), not from a second RNEA at zero acceleration. Over
+        several chunks this thread runs the CRBA loops and a worker thread the rest
+        (:meth:`_pipelined_chunks`: the same numbers).
         """
         q, qd, qdd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
         total, velocity = [], []
