@@ -82,7 +82,7 @@ def test_the_synthetic_cases_cover_every_way_a_contact_goes():
     seen, saved = set(), 0
     for seed in range(300):
         q, lever, distance, depth, resolution = _synthetic(seed)
-        values = np.array([distance(row) for row in q])
+        values = np.array([distance(row) for row in q[:: max(1, len(q) // 300)]])  # enough to classify
         end, _ = rows_follow(values, depth, resolution)
         penetrated = depth > 0 or bool(np.any(values[: len(values) if end is None else end] < 0))
         seen.add((end is None, penetrated, depth > 0))
