@@ -228,6 +228,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="base: the waypoints are reached in the base frame (the fixed-base plan, default); inertial (with "
         "--base floating): in the inertial frame, the tool on straight lines by the generalized Jacobian",
     )  # fmt: skip
+    torques.add_argument(
+        "--method", choices=["jacobian", "reactionless", "min-rotation"],
+        help="the planner of --track inertial: jacobian (the generalized Jacobian, default), reactionless (the "
+        "satellite's attitude held, 6 moving joints or more), min-rotation (least-rotation joint paths)",
+    )  # fmt: skip
     torques.add_argument("--rate", type=positive_float, default=100.0, help="output rate [Hz] (default 100)")
     torques.add_argument("--plot", metavar="profile.png", help="plot angles, velocities and torques")
     torques.add_argument(

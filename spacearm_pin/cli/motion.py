@@ -304,6 +304,9 @@ def cmd_torques(args: argparse.Namespace) -> int:
     from ..motion.profiles import plan_profile, read_waypoints
 
     urdf = resolve_urdf(args)
+    method = getattr(args, "method", None)
+    if method is not None and (args.base != "floating" or args.track != "inertial"):
+        raise UsageError(f"--method {method} chooses the planner of --track inertial: add --base floating --track inertial")
     check_outputs({"--out": args.out, "--plot": args.plot}, inputs=[args.waypoints, urdf])
     progress.configure(not args.json, "spacearm torques")  # a bar over the rows on a terminal
     robot = motion_robot(args)
@@ -340,7 +343,8 @@ def cmd_torques(args: argparse.Namespace) -> int:
     with quiet_floating_point():
         plan = plan_profile(
             waypoints, robot, rate=args.rate, speed=speed, jobs=args.jobs, frame=args.frame, path=args.path,
-            elbow=args.elbow, floating=floating, track=args.track,
+            elbow=args.elbow, floating=floating, track=args.track, method=method or "jacobian",
+            collision=sweep.collision if sweep is not None and method == "min-rotation" else None,
         )  # fmt: skip
         kept: list = []
         stride = max(1, -(-len(plan.t) // MAX_PLOT_ROWS))

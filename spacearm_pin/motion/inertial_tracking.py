@@ -44,6 +44,10 @@ TRACK_RTOL, TRACK_ATOL = 1e-10, 1e-12
 class InertialTracking:
     """The joint motion that moves the tool along a line path in the inertial frame, the satellite free.
 
+    A subclass may hold the satellite's attitude (:attr:`hold_attitude`: the three rows of the
+    attitude coupling ``K`` added to the task, their target zero; see
+    :mod:`~spacearm_pin.motion.reactionless_tracking`) and keep some joints still (:attr:`mask`).
+
     Args:
         robot: the arm on its satellite (inertial frame = base frame at t = 0).
         path: the tool's path in the inertial frame (positions, and orientations for a robot of
@@ -54,6 +58,11 @@ class InertialTracking:
     Raises:
         SpacearmRuntimeError: the integration fails (a singular J* on the way).
     """
+
+    #: Add ``K q̇ = 0`` (the satellite's angular velocity zero) to the task.
+    hold_attitude: bool = False
+    #: 1 for a joint that moves, 0 for one held still, shape (n,); ``None``: all move.
+    mask: np.ndarray | None = None
 
     def __init__(self, robot: FloatingRobot, path: LinePath, q0: np.ndarray, frame: str | None = None):
         from scipy.integrate import solve_ivp
@@ -100,6 +109,13 @@ class InertialTracking:
         else:  # the orientation too: the rotation vector [rad] from the tool's attitude to the line's, inertial axes
             error = pin.log3(rot_line[0] @ self.robot.data.oMf[self.frame_id].rotation.T)
             target = np.concatenate([target, w_line[0] + TRACK_GAIN * error])
+        if self.hold_attitude:  # the satellite's angular velocity (base_link axes) per joint rate, held at zero
+            from .reactionless import reaction_coupling
+
+            jac = np.vstack([jac, reaction_coupling(self.robot, q)])
+            target = np.concatenate([target, np.zeros(3)])
+        if self.mask is not None:
+            jac = jac * self.mask
         qd = jac.T @ np.linalg.solve(jac @ jac.T + TRACK_DAMPING**2 * np.eye(len(jac)), target)
         omega = zero_momentum_velocity(self.robot, q, qd)[3:BASE_NV]
         return qd, attitude_rate(quat, omega)
@@ -131,7 +147,11 @@ class InertialTracking:
         if rot_line is not None:
             turn = rot_line[0] @ placement.rotation.T
             target = np.concatenate([target, w_line[0] + TRACK_GAIN * pin.log3(turn)])
-        a_mat = jac @ jac.T + TRACK_DAMPING**2 * np.eye(rows)
+        if self.hold_attitude:  # K q̇ = 0: the angular rows of S (base_link axes)
+            jac, target = np.vstack([jac, s[3:BASE_NV]]), np.concatenate([target, np.zeros(3)])
+        if self.mask is not None:
+            jac = jac * self.mask
+        a_mat = jac @ jac.T + TRACK_DAMPING**2 * np.eye(len(jac))
         mu = np.linalg.solve(a_mat, target)
         qd = jac.T @ mu
         v_full = np.concatenate([s @ qd, qd])
@@ -143,12 +163,18 @@ class InertialTracking:
         pin.updateFramePlacement(model, data, fid)
         jac_rate_full = pin.getFrameJacobianTimeVariation(model, data, fid, world)
         jac_rate = (jac_rate_full[:, BASE_NV:] + jac_rate_full[:, :BASE_NV] @ s + jac_full[:, :BASE_NV] @ s_rate)[:rows]
+        if self.hold_attitude:  # dK: the angular rows of dS
+            jac_rate = np.vstack([jac_rate, s_rate[3:BASE_NV]])
+        if self.mask is not None:
+            jac_rate = jac_rate * self.mask
         twist = jac_star @ qd  # the tool's velocity [m/s] and angular velocity [rad/s], inertial axes
         target_rate = a_line[0] + TRACK_GAIN * (v_line[0] - twist[:3])
         if rot_line is not None:
             spin = w_line[0] - turn @ twist[3:]  # the angular velocity of R_line R_tool^T (inertial axes)
             error_rate = pin.Jlog3(turn) @ turn.T @ spin
             target_rate = np.concatenate([target_rate, dw_line[0] + TRACK_GAIN * error_rate])
+        if self.hold_attitude:
+            target_rate = np.concatenate([target_rate, np.zeros(3)])
         a_rate = jac_rate @ jac.T + jac @ jac_rate.T
         mu_rate = np.linalg.solve(a_mat, target_rate - a_rate @ mu)
         return qd, jac_rate.T @ mu + jac.T @ mu_rate

@@ -244,9 +244,12 @@ def format_summary(summary: dict[str, Any], strict: bool = False) -> str:
         from ..model.floating import describe_satellite
 
         satellite = summary["satellite"]
+        method = f", --track inertial --method {summary['track_method']}" if summary.get("track_method") else ""
+        final = summary.get("final_base_rotation_rad")
         lines.append(
-            f"satellite free ({satellite['mass_kg']:g} kg): largest rotation "
-            f"{summary['max_base_rotation_rad']:.4g} rad, momentum left {summary['max_momentum']:.3g} (should be 0)"
+            f"satellite free ({satellite['mass_kg']:g} kg{method}): largest rotation "
+            f"{summary['max_base_rotation_rad']:.4g} rad{'' if final is None else f', final {final:.4g} rad'}, "
+            f"momentum left {summary['max_momentum']:.3g} (should be 0)"
         )
         lines.append(describe_satellite(satellite))
         if summary.get("max_waypoint_miss_inertial_m") is not None:

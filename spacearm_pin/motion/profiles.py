@@ -64,6 +64,13 @@ MAX_PROFILE_ROWS = 10_000_000
 SHORT_END_SEGMENT = 0.05
 #: Paths through the waypoints (``--path``).
 PATHS = ("joint", "line")
+#: Planners of ``--track inertial`` (``--method``), and how the summary names each.
+TRACK_METHODS = ("jacobian", "reactionless", "min-rotation")
+TRACK_SCHEMES = {
+    "jacobian": "straight lines in the inertial frame, generalized Jacobian",
+    "reactionless": "straight lines in the inertial frame, the satellite's attitude held (reaction null space)",
+    "min-rotation": "least-rotation joint paths between the waypoints (optimised, timed by the planner)",
+}
 #: FK agreement [m] between the arm's analytic kinematics and Pinocchio's for the analytic IK to be used.
 ARM_FK_TOL = 1e-9
 
@@ -205,7 +212,10 @@ class ProfilePlan:
             (:class:`~spacearm_pin.motion.floating_motion.FloatingProfile`, see
             :meth:`set_floating`); ``None`` for a fixed base.
         tracking: with ``--track inertial``, the joint motion that keeps the tool on the lines in
-            the inertial frame (:class:`~spacearm_pin.motion.inertial_tracking.InertialTracking`).
+            the inertial frame (:class:`~spacearm_pin.motion.inertial_tracking.InertialTracking`),
+            or the chained least-rotation paths.
+        method: with ``--track inertial``, its planner (:data:`TRACK_METHODS`).
+        final_rotation: the satellite's rotation [rad] from its start at the last row (after :meth:`blocks`).
     """
 
     robot: Robot
@@ -221,6 +231,8 @@ class ProfilePlan:
     jobs: int = 1
     floating: Any = None
     tracking: Any = None
+    method: str | None = None
+    final_rotation: float | None = None
     _jacobians: Any = field(default=None, repr=False)
     _probes: PeakTracker | None = field(default=None, repr=False)
 
@@ -330,6 +342,10 @@ class ProfilePlan:
             check_finite(dict(zip(self.columns, table.T, strict=True)), self.tracker.overflow_hint)
             self.tracker.update(part)
             if self.floating is not None:
+                if part.base is not None:
+                    from .floating_motion import rotation_angle
+
+                    self.final_rotation = float(rotation_angle(part.base[-1:, 3:7])[0])
                 at_knots = np.isin(part.trajectory.t, self.t_knots)
                 self.floating.at_waypoints.extend(part.p_tool[at_knots])
                 reaction = self.floating.reaction
@@ -363,6 +379,9 @@ class ProfilePlan:
             "base": "floating",
             "satellite": self.floating.robot.satellite.to_dict(),
             "max_base_rotation_rad": self.floating.max_rotation,
+            "final_base_rotation_rad": self.final_rotation,
+            **({} if self.method is None else {"track_method": self.method}),
+            **({"planner_segments": self.tracking.planner_summary()} if hasattr(self.tracking, "planner_summary") else {}),
             "max_momentum": self.floating.reaction.max_momentum,
             "waypoint_miss_inertial_m": misses,
             "max_waypoint_miss_inertial_m": None if misses is None else max(misses),
@@ -394,6 +413,8 @@ def plan_profile(
     table1: bool | None = None,
     floating: Any = None,
     track: str = "base",
+    method: str = "jacobian",
+    collision: Any = None,
 ) -> ProfilePlan:
     """Everything of a torque profile but its rows: IK of the waypoints, timing, interpolation.
 
@@ -413,6 +434,12 @@ def plan_profile(
         track: ``base`` (the waypoints are reached in the base frame: the fixed-base plan) or
             ``inertial`` (with ``floating``: in the inertial frame, on straight lines, by the
             generalized Jacobian; implies the line path).
+        method: with ``track="inertial"``, :data:`TRACK_METHODS`: ``jacobian`` (the generalized
+            Jacobian), ``reactionless`` (the same lines, the satellite's attitude held:
+            :mod:`~spacearm_pin.motion.reactionless_tracking`) or ``min-rotation`` (least-rotation
+            joint paths between the waypoints, timed by the planner:
+            :mod:`~spacearm_pin.motion.min_rotation_waypoints`).
+        collision: with ``min-rotation``, the robot's collision model (the optimiser's clearance).
 
     Raises:
         WaypointError: unreachable waypoint, two waypoints closer than
@@ -431,6 +458,14 @@ def plan_profile(
                 "--track inertial needs --base floating and x,y,z waypoints (positions in inertial space)",
             )
         path = "line"
+    if method not in TRACK_METHODS or (method != "jacobian" and track != "inertial"):
+        raise WaypointError(
+            waypoints.path, f"method {method!r}: expected one of {', '.join(TRACK_METHODS)}, with track inertial"
+        )
+    if method == "min-rotation" and waypoints.times is not None:
+        raise WaypointError(
+            waypoints.path, "has a t column, and --method min-rotation times its segments itself: leave the t column out"
+        )
     if path == "line" and waypoints.kind != "xyz":
         raise WaypointError(
             waypoints.path, "--path line moves the frame along straight lines: expected x,y,z waypoints"
@@ -441,8 +476,11 @@ def plan_profile(
     t_knots: np.ndarray = np.arange(len(q_knots), dtype=float) if waypoints.times is None else waypoints.times
     shape_preserving = np.zeros(robot.model.nv, dtype=bool)
     notes: list[str] = []
-    line = None
-    if path == "line":
+    line = tracking = None
+    if method == "min-rotation":
+        tracking = _min_rotation_tracking(waypoints, floating, q_knots[0], kin.frame, collision, speed)
+        t_knots, q_knots = tracking.t_knots, tracking.q_knots
+    elif path == "line":
         from .line_path import LinePath, segment_durations
 
         if not timed:
@@ -519,10 +557,14 @@ def plan_profile(
     plan = ProfilePlan(robot, kin, waypoints, t_knots, q_knots, t, path, tracker, knots, line, jobs)
     if track == "inertial":
         from .inertial_tracking import InertialTracking
+        from .reactionless_tracking import ReactionlessTracking
 
-        assert line is not None  # the inertial track is a line path
-        plan.tracking = InertialTracking(floating, line, q_knots[0], kin.frame)
-        tracker.info["interpolation"]["scheme"] = "straight lines in the inertial frame, generalized Jacobian"
+        if tracking is None:
+            assert line is not None  # the inertial track is a line path
+            kind = ReactionlessTracking if method == "reactionless" else InertialTracking
+            tracking = kind(floating, line, q_knots[0], kin.frame)
+        plan.tracking, plan.method = tracking, method
+        tracker.info["interpolation"]["scheme"] = TRACK_SCHEMES[method]
     if floating is not None:
         plan.set_floating(floating)
     # Probes inside every segment: ranges and peaks between the rows (a rate below the motion's cannot hide a
@@ -536,6 +578,27 @@ def plan_profile(
     check_finite(dict(zip(profile_columns(robot.model.nv), profile_table(probes).T, strict=True)), hint)
     tracker.update(probes, rows=False)
     return plan
+
+
+def _min_rotation_tracking(waypoints: Waypoints, floating, q0: np.ndarray, frame: str, collision, speed: float):
+    """The chained least-rotation paths (:class:`~.min_rotation_waypoints.MinRotationTracking`) through the waypoints.
+
+    Raises:
+        WaypointError: a segment's goal not captured, naming its rows.
+    """
+    from . import min_rotation_waypoints as chained
+
+    try:
+        return chained.MinRotationTracking(
+            floating, waypoints.values, q0, frame, collision=collision, tip_speed=speed,
+            settings=chained.MIN_ROTATION_SETTINGS,
+        )  # fmt: skip
+    except chained.SegmentError as exc:
+        rows = waypoints.rows
+        raise WaypointError(
+            waypoints.path, f"--method min-rotation from row {rows[exc.segment]} to row {rows[exc.segment + 1]}: "
+            f"{exc.reason}",
+        ) from None  # fmt: skip
 
 
 def _spline_overshoot(
