@@ -306,7 +306,9 @@ def cmd_torques(args: argparse.Namespace) -> int:
     urdf = resolve_urdf(args)
     method = getattr(args, "method", None)
     if method is not None and (args.base != "floating" or args.track != "inertial"):
-        raise UsageError(f"--method {method} chooses the planner of --track inertial: add --base floating --track inertial")
+        raise UsageError(
+            f"--method {method} chooses the planner of --track inertial: add --base floating --track inertial"
+        )
     check_outputs({"--out": args.out, "--plot": args.plot}, inputs=[args.waypoints, urdf])
     progress.configure(not args.json, "spacearm torques")  # a bar over the rows on a terminal
     robot = motion_robot(args)

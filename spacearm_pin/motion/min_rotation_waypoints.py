@@ -121,15 +121,15 @@ class MinRotationTracking:
 
     def planner_summary(self) -> list[dict[str, Any]]:
         """Per segment, the planner's own account: largest and final rotation [deg] in it, miss [m], duration [s]."""
-        return [
-            {
+        out = []
+        for k, p in enumerate(self.paths):
+            out.append({
                 "segment": k + 1, "duration_s": float(self.t_knots[k + 1] - self.t_knots[k]),
                 "largest_rotation_deg": float(np.degrees(p.largest_rad)),
                 "final_rotation_deg": float(np.degrees(p.final_rad)), "miss_m": p.miss_m,
                 "goal_in_satellite_frame_m": self.local_goals[k].tolist(),
-            }  # fmt: skip
-            for k, p in enumerate(self.paths)
-        ]
+            })  # fmt: skip
+        return out
 
 
 class SegmentError(SpacearmError):

@@ -53,6 +53,8 @@ class PeakTracker:
         self.floating = False
         self.timing_frame = "base"
         self.tip_speed_base = 0.0
+        #: Why the motion is slower than ``--speed``, when a planner timed it (``None``: the joints' limits).
+        self.slower_reason: str | None = None
 
     def set_frames(self, *, floating: bool, timing: str = "base") -> None:
         """Say which frames the speeds are in.
@@ -186,7 +188,7 @@ class PeakTracker:
             where = "relative to the satellite, in the base frame" if base_frame else "in the inertial frame"
             said = f"--speed {self.speed:g} m/s times the frame's speed {where}: peak {timed:.4g} m/s; {other}{joints}"
             if timed < SLOWER_THAN_TIMED * self.speed:
-                said += (
+                said += self.slower_reason or (
                     "; the joints' speed limits hold the motion below --speed: no segment is shorter than its "
                     "largest joint move at that joint's limit"
                 )

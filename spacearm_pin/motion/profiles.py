@@ -381,12 +381,18 @@ class ProfilePlan:
             "max_base_rotation_rad": self.floating.max_rotation,
             "final_base_rotation_rad": self.final_rotation,
             **({} if self.method is None else {"track_method": self.method}),
-            **({"planner_segments": self.tracking.planner_summary()} if hasattr(self.tracking, "planner_summary") else {}),
+            **self._planner_segments(),
             "max_momentum": self.floating.reaction.max_momentum,
             "waypoint_miss_inertial_m": misses,
             "max_waypoint_miss_inertial_m": None if misses is None else max(misses),
             "waypoint_orientation_miss_inertial_rad": turns,
         }
+
+    def _planner_segments(self) -> dict[str, Any]:
+        """``--method min-rotation``: the planner's own account of each segment (else nothing)."""
+        if not hasattr(self.tracking, "planner_summary"):
+            return {}
+        return {"planner_segments": self.tracking.planner_summary()}
 
     def profile(self) -> TorqueProfile:
         """The whole profile in memory, with its summary."""
@@ -464,7 +470,7 @@ def plan_profile(
         )
     if method == "min-rotation" and waypoints.times is not None:
         raise WaypointError(
-            waypoints.path, "has a t column, and --method min-rotation times its segments itself: leave the t column out"
+            waypoints.path, "has a t column, and --method min-rotation times its segments: leave the t column out"
         )
     if path == "line" and waypoints.kind != "xyz":
         raise WaypointError(
@@ -565,6 +571,11 @@ def plan_profile(
             tracking = kind(floating, line, q_knots[0], kin.frame)
         plan.tracking, plan.method = tracking, method
         tracker.info["interpolation"]["scheme"] = TRACK_SCHEMES[method]
+        if method == "min-rotation":
+            tracker.slower_reason = (
+                "; --method min-rotation times each segment by one quintic of its path whose peak rate would reach "
+                "--speed (or a joint's limit) where the path is fastest per unit of it: elsewhere the frame is slower"
+            )
     if floating is not None:
         plan.set_floating(floating)
     # Probes inside every segment: ranges and peaks between the rows (a rate below the motion's cannot hide a
