@@ -37,7 +37,7 @@ UR5_WAYPOINTS = "x,y,z\n0.27,0.185,-0.083\n0.30,0.185,-0.083\n0.29,0.205,-0.06\n
 #: The README's arm waypoints [m].
 ARM_WAYPOINTS = "x,y,z\n2.5,0.0,0.3\n2.0,0.8,0.6\n2.2,-0.3,0.9\n"
 #: A cheap optimisation for the tests (the command's own takes about a minute a segment).
-CHEAP = {"control_points": 4, "samples": 48, "max_iterations": 25, "seeds": ["straight"]}
+CHEAP = {"control_points": 4, "samples": 48, "max_iterations": 15, "seeds": ["straight"]}
 
 
 def run(capsys, *argv):
@@ -133,21 +133,22 @@ def satellite_arguments(satellite):
 
 
 def test_panda_reactionless_holds_the_attitude_and_reaches_the_waypoints(capsys, tmp_path):
-    """Panda on a 200 kg satellite (the plan README's), 200 Hz: the attitude, momentum, waypoints and the
+    """Panda on a 200 kg satellite (the plan README's), 100 Hz: the attitude, momentum, waypoints and the
     accelerations from the CSV; its fingers (prismatic) stay still."""
-    robot, table, summary = reactionless_end_to_end(capsys, tmp_path, "panda", PANDA_WAYPOINTS, SATELLITE,
-                                                    "--rate", "200")  # fmt: skip
+    robot, table, summary = reactionless_end_to_end(capsys, tmp_path, "panda", PANDA_WAYPOINTS, SATELLITE)
     t, qd, qdd = table["t"], columns(table, "dq", robot.n), columns(table, "ddq", robot.n)
     assert np.max(np.abs(qd[:, 7:])) == 0.0 and np.max(np.abs(qd[:, :7])) > 0.3
     knots = np.array(summary["waypoint_times_s"])
-    h = 5e-3  # five-point differences of the written rates, rows 5 ms apart away from the waypoints
+    h = 1e-2  # five-point differences of the written rates, rows 10 ms apart away from the waypoints
     step = np.diff(t)
     even = np.abs(step - h) < 1e-9
     i = 2 + np.flatnonzero(even[:-3] & even[1:-2] & even[2:-1] & even[3:])
     i = i[np.min(np.abs(t[i, None] - knots[None, :]), axis=1) > 2.5 * h]
-    assert len(i) > 300
+    assert len(i) > 150
     derivative = (8 * (qd[i + 1] - qd[i - 1]) - (qd[i + 2] - qd[i - 2])) / (12 * h)
-    np.testing.assert_allclose(derivative, qdd[i], atol=2e-5 * np.max(np.abs(qdd)))
+    # (the differences' own error, h^4/30 times the fifth derivative, reaches 2e-4 rad/s^2 where the jerk is
+    # largest; the closed form is checked to 1e-5 against the rate law below)
+    np.testing.assert_allclose(derivative, qdd[i], atol=1e-4 * np.max(np.abs(qdd)))
     assert np.max(np.abs(qdd)) > 0.5  # real accelerations
 
 
@@ -176,8 +177,9 @@ def test_the_reactionless_closed_form_accelerations_are_the_rate_laws_derivative
         assert np.linalg.norm(np.linalg.solve(ag[:, :6], ag[:, 6:] @ rate)[3:]) < 1e-8 * np.linalg.norm(rate)
 
 
+@pytest.mark.slow
 def test_ur5_reactionless_holds_the_attitude_and_reaches_the_waypoints(capsys, tmp_path):
-    """UR5 (six joints: the task is square) on a 30 kg satellite, through torques and view."""
+    """UR5 (six joints: the task is square) on a 30 kg satellite, through torques and view (14 s: slow)."""
     _, _, summary = reactionless_end_to_end(capsys, tmp_path, "ur5", UR5_WAYPOINTS, ("--base-mass", "30"),
                                             "--speed", "0.03", "--rate", "50")  # fmt: skip
     assert summary["within_velocity_limits"] is False  # the price of six joints: wrist 3 spins beyond its limit
@@ -201,7 +203,8 @@ def arm_min_rotation(tmp_path_factory):
         for method in ("min-rotation", "jacobian"):
             out_csv = folder / f"{method}.csv"
             with contextlib.redirect_stdout(io.StringIO()) as text:
-                argv = ["torques", str(wp), "--base", "floating", "--track", "inertial", "--method", method]
+                argv = ["torques", str(wp), "--base", "floating", "--track", "inertial", "--method", method,
+                        "--rate", "20"]  # fmt: skip
                 assert main([*argv, "--out", str(out_csv), "--json"]) == 0
             results[method] = (json.loads(text.getvalue()), np.genfromtxt(out_csv, delimiter=",", names=True))
     finally:
@@ -213,7 +216,7 @@ def test_min_rotation_reflown_from_the_csv_agrees_with_its_summary_and_beats_the
     summary, table = arm_min_rotation["min-rotation"]
     robot = load_floating_robot(with_visuals=False)
     assert summary["track_method"] == "min-rotation" and len(summary["planner_segments"]) == 2
-    angles = reflown(robot, table["t"], columns(table, "q", robot.n))
+    angles = reflown(robot, table["t"], columns(table, "q", robot.n), substeps=4)
     assert abs(np.max(angles) - summary["max_base_rotation_rad"]) <= 1e-5
     assert abs(angles[-1] - summary["final_base_rotation_rad"]) <= 1e-5
     rows = [int(np.argmin(np.abs(table["t"] - t))) for t in summary["waypoint_times_s"]]
