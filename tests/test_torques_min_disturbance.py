@@ -162,8 +162,8 @@ def test_the_reactionless_closed_form_accelerations_are_the_rate_laws_derivative
     q0 = np.array([0.0, 0.0, 0.0, -1.571, 0.0, 1.868, 0.0, 0.02, 0.02])
     pin.framesForwardKinematics(robot.model, robot.data, full_configuration(robot, q0))
     start = robot.data.oMf[robot.frame_id()].translation.copy()
-    tracking = ReactionlessTracking(robot, LinePath(np.array([0.0, 1.0]), np.array([start, start + [-0.1, 0.1, -0.05]]),
-                                                    None), q0)  # fmt: skip
+    end = start + np.array([-0.1, 0.1, -0.05])
+    tracking = ReactionlessTracking(robot, LinePath(np.array([0.0, 1.0]), np.array([start, end]), None), q0)
     h = 1e-4
     for time in (0.13, 0.41, 0.77):
         y = tracking.solution.sol(time)

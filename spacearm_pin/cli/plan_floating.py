@@ -97,24 +97,21 @@ def _reactionless(robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
 def _min_rotation(args, robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
     import numpy as np
 
+    from ..motion import min_rotation_waypoints  # the optimiser's settings, shared with torques --method min-rotation
     from ..motion.min_rotation import min_rotation_path
     from ..motion.min_rotation_timing import path_duration, timed_path
     from .common import motion_robot
     from .contacts import contact_model
 
     collision = contact_model(args, motion_robot(args))
-    path = min_rotation_path(robot, goal, q0, frame=frame, collision=collision, **MIN_ROTATION_SETTINGS)
+    settings = min_rotation_waypoints.MIN_ROTATION_SETTINGS
+    path = min_rotation_path(robot, goal, q0, frame=frame, collision=collision, **settings)
     motion = timed_path(path, path_duration(robot, path, frame=frame), rate=PLAN_RATE)
     return motion, {
         "planner_largest_rotation_deg": float(np.degrees(path.largest_rad)),
         "planner_final_rotation_deg": float(np.degrees(path.final_rad)), "planner_miss_m": path.miss_m,
         "seeds": path.seeds,
     }  # fmt: skip
-
-
-#: The optimiser's settings for ``plan`` (within a minute on two cores for the paper's arm).
-MIN_ROTATION_SETTINGS: dict[str, Any] = {"control_points": 4, "loops": 40, "samples": 1600, "max_iterations": 80,
-                                         "seeds": ["straight, gait +"]}  # fmt: skip
 
 
 def plan_floating(args: argparse.Namespace) -> int:
