@@ -225,7 +225,7 @@ def test_min_rotation_reflown_from_the_csv_agrees_with_its_summary_and_beats_the
     np.testing.assert_allclose(misses, summary["waypoint_miss_inertial_m"], atol=1e-6)
     assert np.max(misses) <= CAPTURE_TOLERANCE and misses[1] > 0  # captured (the planner's, not a line's 1e-9)
     assert momentum(robot, table) <= MOMENTUM_ATOL
-    assert summary["contacts"]["first_contact"] is None if "contacts" in summary else True
+    assert summary["contacts"]["first_contact"] is None
     jacobian, _ = arm_min_rotation["jacobian"]
     assert summary["max_base_rotation_rad"] < jacobian["max_base_rotation_rad"]
 
@@ -265,3 +265,25 @@ def test_bad_planner_inputs_are_one_line_exit_2(capsys, tmp_path, waypoints, arg
     code, out, err = run(capsys, "torques", wp, "--base", "floating", "--track", "inertial", *argv, "--out", out_csv)
     assert code == 2 and out == "" and not out_csv.exists()
     assert err.startswith("spacearm: error:") and len(err.strip().splitlines()) == 1 and words in err, err
+
+
+@pytest.mark.slow
+def test_min_rotation_with_the_commands_settings_spares_the_satellite(capsys, tmp_path):
+    """The README's figure (about 100 s of CPU): the command's own optimisation on the arm's waypoints turns the
+    satellite by under a fifth of the jacobian track's, captures every waypoint, touches nothing; re-flown."""
+    wp, out_csv = tmp_path / "w.csv", tmp_path / "p.csv"
+    wp.write_text(ARM_WAYPOINTS)
+    code, out, err = run(capsys, "torques", wp, "--base", "floating", "--track", "inertial", "--method", "min-rotation",
+                         "--rate", "20", "--out", out_csv, "--json")  # fmt: skip
+    assert code == 0, err
+    summary = json.loads(out)
+    code, out, err = run(capsys, "torques", wp, "--base", "floating", "--track", "inertial", "--json")
+    assert code == 0, err
+    jacobian = json.loads(out)
+    assert summary["max_base_rotation_rad"] < jacobian["max_base_rotation_rad"] / 5
+    assert max(summary["waypoint_miss_inertial_m"]) <= CAPTURE_TOLERANCE
+    assert summary["contacts"]["first_contact"] is None and summary["within_all_limits"]
+    table = np.genfromtxt(out_csv, delimiter=",", names=True)
+    robot = load_floating_robot(with_visuals=False)
+    angles = reflown(robot, table["t"], columns(table, "q", robot.n), substeps=4)
+    assert abs(np.max(angles) - summary["max_base_rotation_rad"]) <= 2e-4
