@@ -105,7 +105,7 @@ def _min_rotation(args, robot, q0, goal, frame) -> tuple[Any, dict[str, Any]]:
     from .contacts import contact_model
 
     collision = contact_model(args, motion_robot(args))
-    settings = min_rotation_waypoints.MIN_ROTATION_SETTINGS
+    settings, collision = min_rotation_waypoints.planner_settings(robot, collision)
     path = min_rotation_path(robot, goal, q0, frame=frame, collision=collision, **settings)
     motion = timed_path(path, path_duration(robot, path, frame=frame), rate=PLAN_RATE)
     return motion, {

@@ -21,15 +21,37 @@ import numpy as np
 from ..exceptions import SpacearmError
 from ..model.floating import FloatingRobot
 from ..model.limits import TIP_SPEED_LIMIT
-from .min_rotation import MinRotationPath, PathAttitude, min_rotation_path
+from .min_rotation import GRID_JOINTS, MinRotationPath, PathAttitude, min_rotation_path
 from .min_rotation_timing import SECOND_DERIVATIVE_STEP, path_duration
 from .trajectory import JointTrajectory
 
 #: The optimiser's settings for ``plan`` and ``torques`` (within a minute a segment on two cores for the paper's arm).
 MIN_ROTATION_SETTINGS: dict[str, Any] = {"control_points": 4, "loops": 40, "samples": 1600, "max_iterations": 80,
                                          "seeds": ["straight, gait +"]}  # fmt: skip
+#: The settings for robots of more than :data:`~.min_rotation.GRID_JOINTS` joints, whose coupling is
+#: not tabulated (one CRBA a sample and finite-difference step): no gait, fewer samples. With
+#: ``plan``'s settings the Panda (9 joints) had not finished after 15 min; with these its
+#: sec. 2.2-like goal (0.5, 0.1, 0.5) m on a 200 kg satellite takes about a minute (0.065°).
+UNTABULATED_SETTINGS: dict[str, Any] = {"control_points": 3, "loops": 0, "samples": 200, "max_iterations": 40,
+                                        "seeds": ["straight"]}  # fmt: skip
 #: Steps of the attitude integration of each segment that places the next goal in the satellite's frame.
 ATTITUDE_SAMPLES = 6400
+
+
+def planner_settings(robot: FloatingRobot, collision=None) -> tuple[dict[str, Any], Any]:
+    """The optimiser's settings for ``robot`` and the collision model it keeps its clearance from.
+
+    Robots of at most :data:`~.min_rotation.GRID_JOINTS` joints get :data:`MIN_ROTATION_SETTINGS`
+    and ``collision``; larger ones :data:`UNTABULATED_SETTINGS` and no clearance constraint (one
+    distance query a sample and finite-difference step: 9 ms each on the Panda, about 30 s an
+    SLSQP iteration), their motion checked by the contact sweep afterwards like every motion.
+
+    Returns:
+        ``(settings, collision or None)``: keyword arguments of :func:`~.min_rotation.min_rotation_path`.
+    """
+    if robot.n <= GRID_JOINTS:
+        return MIN_ROTATION_SETTINGS, collision
+    return UNTABULATED_SETTINGS, None
 
 
 class MinRotationTracking:
@@ -43,7 +65,7 @@ class MinRotationTracking:
         collision: the robot's collision model (the optimiser keeps its clearance), or ``None``.
         tip_speed: the frame's speed limit [m/s] in the inertial frame that times each segment.
         settings: keyword arguments of :func:`~.min_rotation.min_rotation_path` (default
-            :data:`MIN_ROTATION_SETTINGS`).
+            :func:`planner_settings`, which may also drop ``collision`` from the optimiser).
 
     Attributes:
         paths: the segments' :class:`~.min_rotation.MinRotationPath`, K - 1 of them.
@@ -66,7 +88,8 @@ class MinRotationTracking:
         tip_speed: float = TIP_SPEED_LIMIT,
         settings: dict[str, Any] | None = None,
     ):
-        settings = MIN_ROTATION_SETTINGS if settings is None else settings
+        if settings is None:
+            settings, collision = planner_settings(robot, collision)
         goals = np.asarray(goals, dtype=float)
         q = np.asarray(q0, dtype=float)
         com = PathAttitude(robot, q, frame).local_com(q)  # the system's CoM, inertial frame (fixed)

@@ -601,8 +601,7 @@ def _min_rotation_tracking(waypoints: Waypoints, floating, q0: np.ndarray, frame
 
     try:
         return chained.MinRotationTracking(
-            floating, waypoints.values, q0, frame, collision=collision, tip_speed=speed,
-            settings=chained.MIN_ROTATION_SETTINGS,
+            floating, waypoints.values, q0, frame, collision=collision, tip_speed=speed
         )  # fmt: skip
     except chained.SegmentError as exc:
         rows = waypoints.rows
