@@ -287,3 +287,21 @@ def test_min_rotation_with_the_commands_settings_spares_the_satellite(capsys, tm
     robot = load_floating_robot(with_visuals=False)
     angles = reflown(robot, table["t"], columns(table, "q", robot.n), substeps=4)
     assert abs(np.max(angles) - summary["max_base_rotation_rad"]) <= 2e-4
+
+
+def test_the_jacobian_track_holds_the_fingers_off_the_tools_chain_still(capsys, tmp_path):
+    """Panda, --method jacobian: its fingers (not between the satellite and the hand) do not move (they left
+    their range by 1e-6 m before, swung by J*'s coupling alone); the waypoints are reached as before."""
+    wp, out_csv = tmp_path / "w.csv", tmp_path / "p.csv"
+    wp.write_text(PANDA_WAYPOINTS)
+    code, out, err = run(capsys, "torques", wp, "--robot", "panda", "--base", "floating", *SATELLITE, "--track",
+                         "inertial", "--rate", "20", "--out", out_csv, "--json")  # fmt: skip
+    assert code == 0, err
+    summary = json.loads(out)
+    table = np.genfromtxt(out_csv, delimiter=",", names=True)
+    robot = load_floating_robot(find_robot_urdf("panda"), with_visuals=False, **satellite_arguments(SATELLITE))
+    q, qd = columns(table, "q", robot.n), columns(table, "dq", robot.n)
+    assert np.max(np.abs(qd[:, 7:])) == 0.0 and np.all(q[:, 7:] == q[0, 7:])
+    assert np.max(np.abs(qd[:, :7])) > 0.3
+    assert max(summary["waypoint_miss_inertial_m"]) <= TRACK_ATOL
+    assert summary["max_base_rotation_rad"] > 0.01  # the jacobian track turns the satellite

@@ -58,14 +58,6 @@ def _start(args: argparse.Namespace, robot, attitude) -> Any:
     return q0
 
 
-def _moving_joints(robot) -> Any:
-    """The revolute and continuous joints (a hand's prismatic fingers stay still)."""
-    import numpy as np
-
-    joints = list(robot.model.joints)[2:]
-    return np.array([j.idx_v - 6 for j in joints if not j.shortname().startswith("JointModelP")], dtype=int)
-
-
 def _reactionless(robot, q0, goal, frame, collision=None) -> tuple[Any, dict[str, Any]]:
     """The reactionless motion slowed down for the velocity limits, ``collision``'s near pairs pushed apart."""
     import numpy as np
@@ -75,6 +67,7 @@ def _reactionless(robot, q0, goal, frame, collision=None) -> tuple[Any, dict[str
     from ..model.limits import TIP_SPEED_LIMIT
     from ..motion.min_rotation_profile import QUINTIC_PEAK
     from ..motion.reactionless import frame_in_inertial, reactionless_motion
+    from ..motion.reactionless_tracking import moving_joints
     from ..motion.trajectory import JointTrajectory
 
     com0 = pin.centerOfMass(robot.model, robot.data, full_configuration(robot, q0)).copy()
@@ -83,7 +76,7 @@ def _reactionless(robot, q0, goal, frame, collision=None) -> tuple[Any, dict[str
     limits = np.asarray(robot.model.velocityLimit[6:], dtype=float)
     for _ in range(SLOWDOWN_TRIES):
         motion = reactionless_motion(
-            robot, q0, goal, duration, rate=PLAN_RATE, frame=frame, joints=_moving_joints(robot), collision=collision
+            robot, q0, goal, duration, rate=PLAN_RATE, frame=frame, joints=moving_joints(robot), collision=collision
         )
         over = float(np.max(np.abs(motion.qd) / limits))
         if over <= 1.0:

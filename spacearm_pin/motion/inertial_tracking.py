@@ -41,6 +41,23 @@ TRACK_DAMPING = 1e-6
 TRACK_RTOL, TRACK_ATOL = 1e-10, 1e-12
 
 
+def frame_chain_mask(robot: FloatingRobot, frame_id: int) -> np.ndarray:
+    """1 for the arm joints between the satellite and frame ``frame_id``, 0 for the others, shape (n,).
+
+    A joint off that chain (a finger beside the hand, another limb) does not move the frame in the
+    base frame; in ``J*`` it would only through the satellite's reaction to it, so the tracker
+    holds it still rather than swing it, at the damped pseudo-inverse's whim, out of its range.
+    """
+    model = robot.model
+    mask = np.zeros(robot.n)
+    joint = model.frames[frame_id].parentJoint
+    while joint > 1:  # 0 the universe, 1 the satellite's free flyer
+        start, count = model.joints[joint].idx_v - BASE_NV, model.joints[joint].nv
+        mask[start : start + count] = 1.0
+        joint = model.parents[joint]
+    return mask
+
+
 class InertialTracking:
     """The joint motion that moves the tool along a line path in the inertial frame, the satellite free.
 
@@ -61,7 +78,8 @@ class InertialTracking:
 
     #: Add ``K q̇ = 0`` (the satellite's angular velocity zero) to the task.
     hold_attitude: bool = False
-    #: 1 for a joint that moves, 0 for one held still, shape (n,); ``None``: all move.
+    #: 1 for a joint that moves, 0 for one held still, shape (n,); ``None``: the joints of the frame's
+    #: chain (:func:`frame_chain_mask`).
     mask: np.ndarray | None = None
 
     def __init__(self, robot: FloatingRobot, path: LinePath, q0: np.ndarray, frame: str | None = None):
@@ -75,6 +93,8 @@ class InertialTracking:
         self.robot, self.path, self.frame = robot, path, frame
         self.n = robot.n
         self.frame_id = robot.frame_id(frame)
+        if self.mask is None:  # joints off the frame's chain (a hand's fingers) would move only through J*'s coupling
+            self.mask = frame_chain_mask(robot, self.frame_id)
         q0 = np.asarray(q0, dtype=float)
         self.com0 = system_com(robot, full_configuration(robot, q0))
         self.evaluations = 0
