@@ -38,7 +38,9 @@ def satellite_of_mass(mass: float):
     return load_floating_robot(with_visuals=False, base_mass=mass, base_inertia=moments, base_com=DEFAULT_SATELLITE_COM)
 
 
-def inertial_miss(floating, motion: JointMotion, duration: float, goal: np.ndarray) -> dict[str, float]:
+def inertial_miss(
+    floating, motion: JointMotion, duration: float, goal: np.ndarray, keep: list | None = None
+) -> dict[str, float]:
     """The satellite's reaction to a joint motion and the tool's miss of ``goal`` [m] at its end.
 
     Args:
@@ -46,12 +48,15 @@ def inertial_miss(floating, motion: JointMotion, duration: float, goal: np.ndarr
         motion: the joint motion, ``f(t) -> (q, qd)`` for times [s] from 0 to ``duration``.
         duration: its duration [s].
         goal: the goal [m] in the inertial frame (= the base frame at t = 0).
+        keep: when given, extended with the times [s] (N,) and the satellite's rotation [rad] (N,).
 
     Returns:
         ``miss_m`` (tool to goal at the end, inertial frame), ``max_rotation_rad`` (the
         satellite's largest rotation), ``max_displacement_m`` (of the base_link origin).
     """
-    _, _, rows = _reaction(floating, motion, duration, REACTION_RATE)
+    t, _, rows = _reaction(floating, motion, duration, REACTION_RATE)
+    if keep is not None:
+        keep.extend([t, rotation_angle(rows[:, 3:7])])
     return {
         "miss_m": float(np.linalg.norm(rows[-1, 13:16] - goal)),
         "max_rotation_rad": float(np.max(rotation_angle(rows[:, 3:7]))),
@@ -130,8 +135,10 @@ def paper_motions(robot, inverse_target: np.ndarray, inverse_duration: float, st
     return out
 
 
-def fixed_base_check(robot, motions: dict[str, Any]) -> dict[str, Any]:
+def fixed_base_check(robot, motions: dict[str, Any], keep: dict[str, list] | None = None) -> dict[str, Any]:
     """Misses and rotations for the default satellite, and the mass sweep of every motion.
+
+    ``keep``, when given, gets per motion its times [s] and the default satellite's rotation [rad].
 
     Returns:
         JSON-ready: ``default`` (per motion), ``sweep`` (masses [kg] and misses [m] per motion),
@@ -144,7 +151,8 @@ def fixed_base_check(robot, motions: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {
         "satellite": default.satellite.to_dict(),
         "default": {
-            name: {**inertial_miss(default, m, d, g), "fixed_base_miss_m": fixed}
+            name: {**inertial_miss(default, m, d, g, None if keep is None else keep.setdefault(name, [])),
+                   "fixed_base_miss_m": fixed}
             for name, (m, d, g, fixed) in motions.items()
         },
         "sweep": {"masses_kg": SWEEP_MASSES.tolist()},

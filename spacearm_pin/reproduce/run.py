@@ -480,11 +480,17 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
     return {"comparison": table}
 
 
-def _fixed_base_sweep(robot) -> dict[str, Any]:
-    """The fixed-base plans with the satellite free: the default satellite and the mass sweep (one part)."""
+def _fixed_base_sweep(robot) -> tuple[dict[str, Any], dict[str, list]]:
+    """The fixed-base plans with the satellite free: the default satellite and the mass sweep (one part).
+
+    Returns:
+        The results, and per motion the default satellite's rotation over time (for the spared claim).
+    """
     from .fixed_base import fixed_base_check, paper_motions
 
-    return fixed_base_check(robot, paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL))
+    kept: dict[str, list] = {}
+    motions = paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL)
+    return fixed_base_check(robot, motions, keep=kept), kept
 
 
 def _fixed_base_tracking(robot) -> dict[str, Any]:
@@ -586,6 +592,10 @@ def run_claims(
     """
     from .contacts import contact_claim
     from .parallel import run_tasks
+    from .spared import spared_claim, spared_flight
+    from .spared_plan import stored_plan
+
+    plan, document = stored_plan()  # a bad file fails here, before any part runs
 
     def part(function, with_motions: bool = False):
         def task() -> tuple[Any, list[Claim], list[dict[str, Any]]]:
@@ -599,6 +609,7 @@ def run_claims(
     # the longest first (CPU seconds measured: 7, 5.8, 4.1, 4, 2.7, 1.3): the workers take them in this order
     tasks = [
         ("the satellite-mass sweep of the fixed-base plans", lambda: _fixed_base_sweep(robot)),
+        ("our plan that spares the satellite", lambda: spared_flight(plan, work)),
         ("the simulations of sec. 2.1", part(_sim_claims_kept)),
         ("the inertial tracking of the sec. 2.2 goal", lambda: _fixed_base_tracking(robot)),
         ("the inverse problem of sec. 2.2", part(_inverse_claim, with_motions=True)),
@@ -606,7 +617,7 @@ def run_claims(
         ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
     ]
     _import_what_the_parts_share()  # once, before the workers fork, rather than once in each
-    sweep, sims, tracking, inverse, planners, dynamics = run_tasks(tasks, jobs)
+    (sweep, rotations), flight, sims, tracking, inverse, planners, dynamics = run_tasks(tasks, jobs)
     (sim_runs, sim_motions), sim_found, sim_shown = sims
     sims = (sim_runs, sim_found, sim_shown)
     results: dict[str, Any] = {}
@@ -623,4 +634,10 @@ def run_claims(
     results["fixed_base"] = _fixed_base_claim(claims, work, motions, sweep, tracking)
     progress.stage("the contacts of every motion")
     results["contacts"] = contact_claim(claims, robot, motions, sim_motions)
+    progress.stage("the claim that the satellite can be spared")
+    rows = {r["label"]: r["peak_torque_per_joint_Nm"] for r in results["planners"]["comparison"]}
+    torques = {"sec. 2.2 quintic": results["inverse_problem"]["quintic"]["peak_torque_Nm"], **rows}
+    results["spared"] = spared_claim(
+        claims, motions, work, flight, results["fixed_base"], rotations, torques, document["generator"]
+    )
     return results

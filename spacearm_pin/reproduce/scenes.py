@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
+
+from ..viewer.motion_file import Motion
 
 #: ``id`` of the element of the report holding the shared meshcat library.
 LIBRARY_ID = "meshcat-library"
@@ -47,6 +50,27 @@ class Scene:
     frames: int
 
 
+@dataclass(frozen=True)
+class LapseMotion(Motion):
+    """A :class:`~spacearm_pin.viewer.motion_file.Motion` shown in ``frames`` animation frames, faster than real time.
+
+    Attributes:
+        frames: animation frames, spread evenly over the motion (at least 2).
+    """
+
+    frames: int = 2
+
+    def frame_times(self) -> tuple[np.ndarray, float]:
+        """Times [s] of the ``frames`` frames and the time-lapse factor (real time when that needs fewer frames)."""
+        from ..viewer.motion_file import ANIMATION_FPS
+
+        duration = float(self.t[-1] - self.t[0])
+        frames = max(2, self.frames)
+        if duration * ANIMATION_FPS < frames:
+            return super().frame_times()
+        return np.linspace(self.t[0], self.t[-1], frames), duration / ((frames - 1) / ANIMATION_FPS)
+
+
 def build_scenes(motions: list[dict[str, Any]]) -> list[Scene]:
     """Meshcat pages of the reproduction's motions.
 
@@ -54,20 +78,23 @@ def build_scenes(motions: list[dict[str, Any]]) -> list[Scene]:
         motions: each with ``claim``, ``title``, ``t`` [s] (N,), ``q`` [rad] (N, 3), ``target``
             [m] (3,) in the base frame, optionally ``points`` [m] (K, 3), planner points to mark, and
             ``base_pose`` (N, 7): the satellite free, base_link's pose in the inertial frame (then
-            ``target`` is in the inertial frame).
+            ``target`` is in the inertial frame), optionally ``frames``: that many animation frames
+            spread over the motion, played faster than real time (:class:`LapseMotion`; a long
+            motion's page stays small).
 
     Returns:
         One :class:`Scene` per motion, in order.
     """
     from ..model.robot import load_robot
-    from ..viewer.scene import Motion, static_html
+    from ..viewer.scene import static_html
 
     robot = load_robot(with_visuals=True)
     floating = None
     scenes = []
     for m in motions:
         points = m.get("points")
-        motion = Motion(
+        kind = Motion if m.get("frames") is None else partial(LapseMotion, frames=int(m["frames"]))
+        motion = kind(
             np.asarray(m["t"], float),
             np.asarray(m["q"], float),
             np.zeros((0, 3)),
