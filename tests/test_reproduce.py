@@ -112,6 +112,7 @@ def test_every_figure_is_a_png_in_the_folder_and_in_report_md(runs, report):
         "2.1.2": "fig3_qd1_spinning.png", "3.3-bisection-better": "planner_limits.png",
         "ours-smooth": "planner_limits.png", "fixed-base": "fixed_base_sweep.png",
         "table2-inertia": "table2_eq5_eq7.png", "eq5": "table2_eq5_eq7.png", "eq7": "table2_eq5_eq7.png",
+        "spared": "spared_rotation.png",
     }  # fmt: skip
     for claim_id, fig in expected.items():
         assert fig in _claim(report, claim_id)["figures"]
@@ -243,7 +244,8 @@ def test_page_holds_every_verdict_figure_and_scene_and_nothing_from_outside(page
         assert src.startswith("data:image/png;base64,") and base64.b64decode(src.split(",", 1)[1]).startswith(PNG)
     frames = [attrs for tag, attrs in parsed.tags if tag == "iframe"]
     titles = " | ".join(str(a.get("title")) for a in frames)
-    assert len(frames) == 7 and titles.count("sec. 2.2, quintic plan,") == 2, titles  # RNEA and eqs. (6)-(8)
+    assert len(frames) == SCENES and titles.count("sec. 2.2, quintic plan,") == 2, titles  # RNEA and eqs. (6)-(8)
+    assert titles.count("our min-rotation plan with the satellite free") == 1, titles
     assert titles.count("planner ") == 4 and "smooth (ours)" in titles and "satellite free" in titles, titles
     bad = _outside_references(parsed, "page")
     for k, attrs in enumerate(frames):
@@ -279,7 +281,7 @@ def _timeless(x):
 
 
 #: Scenes the page embeds (its 3-D motions).
-SCENES = 7
+SCENES = 8
 
 
 @needs_chromium
@@ -373,7 +375,7 @@ def test_a_page_on_standard_output_sends_the_verdicts_to_stderr(tmp_path, monkey
         assert is_stdout(str(target)) and not is_stdout(str(other)) and not is_stdout(str(tmp_path / "none"))
 
 
-#: The README's claim table, verdict by verdict (16 claims).
+#: The README's claim table, verdict by verdict (18 claims).
 README_VERDICTS = {
     "table1-totals": "confirmed",
     "table2-inertia": "refuted",
@@ -392,6 +394,7 @@ README_VERDICTS = {
     "ours-smooth": "confirmed",
     "fixed-base": "refuted",
     "contacts": "confirmed",
+    "spared": "confirmed",
 }
 
 
@@ -508,6 +511,56 @@ def test_every_verdict_and_number_of_the_readme_claim_table(report):
         min(smallest.values()) == smallest["sec. 2.2 quintic"] and max(smallest.values()) == smallest["linear, 0.3 m/s"]
     )
     assert _printed(fixed["tracked_inertial"]["miss_m"], "2e-11")
+    # spared: at most 0.572 deg (bound 0.656 deg = a tenth of the sec. 2.2 motion's 6.56), final 0.108 deg, miss
+    # 0.392 mm, no contact, 863 s; the paper's plans 6.56 to 9.53 deg and 360 to 519 mm; peak torques 4.21, 11.7,
+    # 6.99 N m against the sec. 2.2 plan's 15.6, 5.01, 2.96 (its RNEA torques, as the 2.2 claim has them) and 3593
+    spared = numbers("spared")
+    ours, paper = spared["ours"], spared["paper"]
+    sec22 = math.degrees(fixed["default"]["sec. 2.2 quintic"]["max_rotation_rad"])
+    assert spared["bound_deg"] == pytest.approx(sec22 / 10, rel=1e-5) and _printed(spared["bound_deg"], "0.656")
+    assert _printed(ours["largest_rotation_deg"], "0.572") and _printed(ours["final_rotation_deg"], "0.108")
+    assert _printed(1e3 * ours["miss_m"], "0.392") and ours["contact"] is None and round(ours["duration_s"]) == 863
+    assert [_printed(x, s) for x, s in zip(ours["peak_torques"], ("4.21", "11.7", "6.99"), strict=True)] == [True] * 3
+    turns = [p["largest_rotation_deg"] for p in paper.values()]
+    assert _printed(min(turns), "6.56") and _printed(max(turns), "9.53")
+    assert _printed(1e3 * min(p["miss_m"] for p in paper.values()), "360")
+    assert _printed(1e3 * max(p["miss_m"] for p in paper.values()), "519")
+    assert paper["sec. 2.2 quintic"]["peak_torques"] == numbers("2.2")["quintic"]["peak_torque_Nm"]
+    assert [_printed(x, s) for x, s in zip(paper["sec. 2.2 quintic"]["peak_torques"], ("15.6", "5.01", "2.96"),
+                                            strict=True)] == [True] * 3  # fmt: skip
+    assert round(max(max(p["peak_torques"]) for p in paper.values())) == 3593
+
+
+#: Agreement [rad, m] of the claim's rotation and miss with the test's own re-flight of the stored plan.
+SPARED_ROTATION_TOL, SPARED_MISS_TOL = 1e-5, 1e-6
+
+
+def test_the_spared_claim_is_the_stored_plan_reflown_independently(report):
+    """The claim's rotation and miss against the stored path rebuilt and re-flown by the test (centroidal map)."""
+    from spacearm_pin.reproduce.spared_plan import PLAN_FILE
+
+    from .test_reproduce_spared import BOUND_DEG, reflown
+
+    claim = _claim(report, "spared")
+    ours = claim["numbers"]["ours"]
+    found = reflown(json.loads(PLAN_FILE.read_text()))
+    assert abs(math.radians(ours["largest_rotation_deg"]) - found["largest_rad"]) <= SPARED_ROTATION_TOL, found
+    assert abs(math.radians(ours["final_rotation_deg"]) - found["final_rad"]) <= SPARED_ROTATION_TOL, found
+    assert abs(ours["miss_m"] - found["miss_m"]) <= SPARED_MISS_TOL, found
+    assert claim["verdict"] == "confirmed" and math.degrees(found["largest_rad"]) <= BOUND_DEG
+    assert found["miss_m"] <= 0.050 and ours["within_joint_ranges"] and ours["largest_joint_rate_share"] <= 1.0
+    assert ours["peak_tip_speed_m_s"] <= 0.3 and ours["rows"] == math.ceil(ours["duration_s"] * 10) + 1
+
+
+def test_the_spared_figure_states_the_numbers_of_report_json(runs, report):
+    numbers = _claim(report, "spared")["numbers"]
+    texts = read_annotations(runs["folder"] / "rep" / "spared_rotation.png")
+    assert _same(_number(texts, r"^largest ([0-9.]+) deg")[0], numbers["ours"]["largest_rotation_deg"])
+    assert _same(_number(texts, r"^final ([0-9.]+) deg")[0], numbers["ours"]["final_rotation_deg"])
+    assert _same(_number(texts, r"^final [0-9.]+ deg, miss ([0-9.]+) mm$")[0] / 1e3, numbers["ours"]["miss_m"])
+    for name, plan in numbers["paper"].items():
+        shown = _number(texts, rf"^{re.escape(name)}: ([0-9.]+) deg")[0]
+        assert _same(shown, plan["largest_rotation_deg"]), (name, shown)
 
 
 def test_readme_lists_every_figure_and_marks_the_annotated_ones(runs, report):

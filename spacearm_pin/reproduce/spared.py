@@ -173,4 +173,3 @@ def spared_claim(
         "target": INVERSE_TARGET, "base_pose": series["base_pose"], "frames": SCENE_FRAMES,
     })  # fmt: skip
     return numbers
-

@@ -14,8 +14,8 @@ import numpy as np
 
 from .figures import _pyplot, annotate, save_figure
 
-#: Grid points per joint of the disturbance map (as ``plan --plot``).
-MAP_POINTS = 31
+#: Grid points per joint of the disturbance map (``plan --plot`` draws 31: fewer here, for the time budget).
+MAP_POINTS = 25
 #: The map's colours are clipped at this percentile (it grows without bound near a singular J*).
 MAP_CLIP_PERCENTILE = 95
 
@@ -46,7 +46,7 @@ def plot_spared_rotation(
         i = int(np.argmax(ap))
         p = paper_numbers[name]
         annotate(ax, f"{name}: {p['largest_rotation_deg']:.3g} deg, miss {p['miss_m'] * 1e3:.3g} mm",
-                 (tp[i] / tp[-1], np.degrees(ap[i])), (-150 + 60 * k, -30 - 22 * k), color=f"C{k}")  # fmt: skip
+                 (tp[i] / tp[-1], np.degrees(ap[i])), (-300, 10 - 28 * k), color=f"C{k}")  # fmt: skip
     ax.plot(t / t[-1], np.degrees(angle), color="k", label=f"ours, min-rotation ({ours_numbers['duration_s']:.4g} s)")
     ax.axhline(bound_deg, color="k", ls=":", lw=1, label=f"a tenth of the sec. 2.2 motion's: {bound_deg:.3g} deg")
     ax.set(xlabel="normalised time t / T [-]", ylabel="satellite rotation from its start [deg]",
