@@ -606,18 +606,18 @@ def run_claims(
 
         return task
 
-    # the longest first (CPU seconds measured: 7, 5.8, 4.1, 4, 2.7, 1.3): the workers take them in this order
+    # the longest first (CPU seconds measured: 7, 5.8, 4.1, 4, 2.6-4.3, 2.7, 1.3): the workers take them in this order
     tasks = [
         ("the satellite-mass sweep of the fixed-base plans", lambda: _fixed_base_sweep(robot)),
-        ("our plan that spares the satellite", lambda: spared_flight(plan, work)),
         ("the simulations of sec. 2.1", part(_sim_claims_kept)),
         ("the inertial tracking of the sec. 2.2 goal", lambda: _fixed_base_tracking(robot)),
         ("the inverse problem of sec. 2.2", part(_inverse_claim, with_motions=True)),
+        ("our plan that spares the satellite", lambda: spared_flight(plan, work)),
         ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
         ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
     ]
     _import_what_the_parts_share()  # once, before the workers fork, rather than once in each
-    (sweep, rotations), flight, sims, tracking, inverse, planners, dynamics = run_tasks(tasks, jobs)
+    (sweep, rotations), sims, tracking, inverse, flight, planners, dynamics = run_tasks(tasks, jobs)
     (sim_runs, sim_motions), sim_found, sim_shown = sims
     sims = (sim_runs, sim_found, sim_shown)
     results: dict[str, Any] = {}
