@@ -30,7 +30,7 @@ from .test_viewer import needs_chromium
 
 #: Seconds a reproduction may take here (about 20 s alone, 30 s side by side on 2 idle cores).
 RUN_TIMEOUT = 600
-#: Largest acceptable page [bytes] (measured: about 4.3 MB).
+#: Largest acceptable page [bytes] (measured: about 6.8 MB with the eight scenes).
 MAX_PAGE_BYTES = 8_000_000
 #: PNG signature.
 PNG = b"\x89PNG\r\n\x1a\n"

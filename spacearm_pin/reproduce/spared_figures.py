@@ -52,7 +52,7 @@ def plot_spared_rotation(
     ax.set(xlabel="normalised time t / T [-]", ylabel="satellite rotation from its start [deg]",
            title="the paper's plans and ours, the default satellite free")  # fmt: skip
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 0.1))  # above our curve and the bound
     bx.plot(t / t[-1], np.degrees(angle), color="k", lw=0.6, label="ours")
     bx.axhline(bound_deg, color="red", ls="--", lw=1, label=f"bound {bound_deg:.3g} deg")
     i = int(np.argmax(angle))
