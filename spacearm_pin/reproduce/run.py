@@ -481,27 +481,31 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
     return {"comparison": table}
 
 
-def _fixed_base_sweep(robot, half: int) -> tuple[dict[str, Any] | None, dict[str, list[float]]]:
+def _fixed_base_sweep(robot, half: int) -> tuple[dict[str, Any] | None, dict[str, list[float]], dict[str, list]]:
     """The fixed-base plans with the satellite free: every other swept mass from ``half`` (0 or 1), a part each.
 
-    The first half also flies them on the default satellite. :func:`_sweep_merged` puts the two together.
+    The first half also flies them on the default satellite, and keeps per motion its times [s] and
+    the default satellite's rotation [rad] over them (for the spared claim). :func:`_sweep_merged`
+    puts the two halves together.
     """
     from .fixed_base import SWEEP_MASSES, default_satellite_misses, paper_motions, sweep_misses
 
+    kept: dict[str, list] = {}
     motions = paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL)
-    return default_satellite_misses(motions) if half == 0 else None, sweep_misses(motions, SWEEP_MASSES[half::2])
+    default = default_satellite_misses(motions, kept) if half == 0 else None
+    return default, sweep_misses(motions, SWEEP_MASSES[half::2]), kept
 
 
-def _sweep_merged(halves: list[tuple[dict[str, Any] | None, dict[str, list[float]]]]) -> dict[str, Any]:
-    """The two parts of :func:`_fixed_base_sweep` as ``fixed_base_check`` gives them in one (the masses in order)."""
+def _sweep_merged(halves: list[tuple[dict[str, Any] | None, dict[str, list[float]], dict[str, list]]]):
+    """The two parts of :func:`_fixed_base_sweep` as ``fixed_base_check`` gives them in one, and the rotations kept."""
     from .fixed_base import SWEEP_MASSES, fixed_base_summary
 
-    (default, even), (_, odd) = halves
+    (default, even, kept), (_, odd, _) = halves
     misses = {name: [float("nan")] * len(SWEEP_MASSES) for name in even}
     for name in even:
         misses[name][0::2], misses[name][1::2] = even[name], odd[name]
     assert default is not None
-    return fixed_base_summary(default, SWEEP_MASSES, misses)
+    return fixed_base_summary(default, SWEEP_MASSES, misses), kept
 
 
 def _fixed_base_tracking(robot) -> dict[str, Any]:
@@ -603,6 +607,10 @@ def run_claims(
     """
     from .contacts import contact_claim
     from .parallel import run_tasks
+    from .spared import spared_claim, spared_flight
+    from .spared_plan import stored_plan
+
+    plan, document = stored_plan()  # a bad file fails here, before any part runs
 
     def part(function, with_motions: bool = False):
         def task() -> tuple[Any, list[Claim], list[dict[str, Any]]]:
@@ -613,11 +621,12 @@ def run_claims(
 
         return task
 
-    # the longest first (CPU seconds measured in one process: 4.0, 3.9, 3.1, 2.7, 2.6, 2.6, 2.4, 2.0): the
-    # workers take them in this order
+    # the longest first (CPU seconds measured in one process, loaded: 4.0, 3.9, 2.6-4.3, 3.1, 2.7, 2.6, 2.6, 2.4,
+    # 2.0): the workers take them in this order
     tasks = [
         ("the simulations of sec. 2.1", part(_sim_claims_kept)),
         ("the inertial tracking of the sec. 2.2 goal", lambda: _fixed_base_tracking(robot)),
+        ("our plan that spares the satellite", lambda: spared_flight(plan, work)),
         ("the correction of eq. (7)", lambda: _eq7_corrected(robot, work)),
         ("the inverse problem of sec. 2.2", part(_inverse_claim, with_motions=True)),
         ("the satellite-mass sweep of the fixed-base plans (half)", lambda: _fixed_base_sweep(robot, 0)),
@@ -626,8 +635,8 @@ def run_claims(
         ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
     ]
     _import_what_the_parts_share()  # once, before the workers fork, rather than once in each
-    sims, tracking, eq7, inverse, *halves, dynamics, planners = run_tasks(tasks, jobs)
-    sweep = _sweep_merged(halves)
+    sims, tracking, flight, eq7, inverse, *halves, dynamics, planners = run_tasks(tasks, jobs)
+    sweep, rotations = _sweep_merged(halves)
     (sim_runs, sim_motions), sim_found, sim_shown = sims
     sims = (sim_runs, sim_found, sim_shown)
     results: dict[str, Any] = {}
@@ -647,4 +656,10 @@ def run_claims(
     results["fixed_base"] = _fixed_base_claim(claims, work, motions, sweep, tracking)
     progress.stage("the contacts of every motion")
     results["contacts"] = contact_claim(claims, robot, motions, sim_motions)
+    progress.stage("the claim that the satellite can be spared")
+    rows = {r["label"]: r["peak_torque_per_joint_Nm"] for r in results["planners"]["comparison"]}
+    torques = {"sec. 2.2 quintic": results["inverse_problem"]["quintic"]["peak_torque_Nm"], **rows}
+    results["spared"] = spared_claim(
+        claims, motions, work, flight, results["fixed_base"], rotations, torques, document["generator"]
+    )
     return results
