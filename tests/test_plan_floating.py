@@ -89,6 +89,13 @@ def test_panda_reactionless_through_plan_torques_and_view(capsys, tmp_path):
         (("--method", "reactionless", "--base", "floating", "--goal", "2,0.8,0.9"), "at least 6"),
         (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8"), "--goal"),
         (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8,0.9", "--tol", "0.1"), "--tol"),
+        (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8,0.9", "--q0", "0,0"), "--q0"),
+        (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8,0.9", "--q0", "0,2,0"),
+         "--q0: joint 2 (joint2) at 2 is outside its range [-1.5708, 1.5708]"),
+        (("--method", "min-rotation", "--base", "floating", "--goal", "2,0.8,0.9", "--q0", "0,0,0", "--start",
+          "2,0,0.3"), "--q0 and --start both give the start"),
+        (("--method", "smooth", "--start", "2.5,0,0.3", "--goal", "2,0.8,0.9", "--q0", "0,0,0"),
+         "--q0 is for --base floating"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, words):
@@ -133,3 +140,45 @@ def test_a_written_profile_as_waypoints_is_bounded_in_size(tmp_path, capsys, mon
     out, err = capsys.readouterr()
     assert code == 2 and out == "" and err.count("\n") == 1, err
     assert "more than MAX_PROFILE_INPUT_BYTES = 40" in err
+
+
+@pytest.mark.slow
+def test_panda_min_rotation_through_plan_torques_and_view(capsys, tmp_path):
+    """min-rotation on a robot of more than three joints (the untabulated settings, about a minute): re-flown
+    from the written rows, then through torques and view as it is."""
+    out_csv, html = tmp_path / "plan.csv", tmp_path / "plan.html"
+    code, out, err = run(capsys, "plan", "--base", "floating", "--method", "min-rotation", "--robot", "panda",
+                         *SATELLITE, "--goal", ",".join(map(str, GOAL)), "--out", out_csv, "--json")  # fmt: skip
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["captured"] and data["contacts"]["first_contact"] is None
+    # a tenth of the fixed-base plan's rotation at most (measured: 0.065 deg against 1.34 deg)
+    assert data["largest_rotation_deg"] <= 0.1 * data["fixed_base_plan"]["largest_rotation_deg"]
+    table = np.genfromtxt(out_csv, delimiter=",", names=True)
+    robot = load_floating_robot(find_robot_urdf("panda"), base_mass=200.0, base_inertia=(20, 20, 20),
+                                base_com=(0, 0, -0.5), with_visuals=False)  # fmt: skip
+    q = np.column_stack([table[f"q{k + 1}"] for k in range(robot.n)])
+    largest, pose = reflown(robot, table["t"], q)
+    assert abs(largest - np.radians(data["largest_rotation_deg"])) <= 2e-4, (largest, data["largest_rotation_deg"])
+    pin.framesForwardKinematics(robot.model, robot.data, full_configuration(robot, q[-1], pose))
+    assert np.linalg.norm(robot.data.oMf[robot.frame_id()].translation - GOAL) <= 2e-3
+    code, out, err = run(capsys, "torques", out_csv, "--robot", "panda", "--base", "floating", *SATELLITE, "--json")
+    assert code == 0, err
+    assert abs(json.loads(out)["max_base_rotation_rad"] - np.radians(data["largest_rotation_deg"])) <= 2e-4
+    code, _, err = run(capsys, "view", out_csv, "--robot", "panda", "--base", "floating", *SATELLITE, "--html", html)
+    assert code == 0, err
+    assert '"satellite_axes_path":["meshcat","motion","satellite_axes"]' in html.read_text()
+
+
+def test_q0_starts_the_reactionless_plan_where_it_is_given(capsys, tmp_path):
+    q0 = [0.1, -0.2, 0.05, -1.9, 0.0, 1.8, 0.6, 0.02, 0.02]  # [rad] the arm, [m] the fingers, within the ranges
+    out_csv = tmp_path / "plan.csv"
+    code, out, err = run(capsys, "plan", "--base", "floating", "--method", "reactionless", "--robot", "panda",
+                         *SATELLITE, "--goal", "0.45,0.05,0.55", "--q0", ",".join(map(str, q0)), "--out", out_csv,
+                         "--json")  # fmt: skip
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["q_start_rad"] == q0
+    table = np.genfromtxt(out_csv, delimiter=",", names=True)
+    assert [table[f"q{k + 1}"][0] for k in range(9)] == pytest.approx(q0, abs=1e-12)
+    assert data["captured"]

@@ -178,6 +178,9 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--start", metavar="X,Y,Z",
                       help="[m] in the base frame, must be reachable (required but with --base floating: default "
                       "the middle of the joint ranges, the arm's zero pose)")  # fmt: skip
+    plan.add_argument("--q0", metavar="Q1,...,QN",
+                      help="--base floating: the start joint positions [rad or m], within their ranges (instead of "
+                      "--start)")  # fmt: skip
     plan.add_argument("--goal", required=True, metavar="X,Y,Z",
                       help="[m] in the base frame, reachable (--base floating: the inertial frame)")  # fmt: skip
     plan.add_argument("--points", type=positive_int, help="linear: interpolation points n (default 100)")

@@ -221,7 +221,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         from .plan_floating import plan_floating
 
         return plan_floating(args)
-    given = (("--out", args.out), ("--plot", args.plot), ("--base-mass", args.base_mass),
+    given = (("--q0", args.q0), ("--out", args.out), ("--plot", args.plot), ("--base-mass", args.base_mass),
              ("--base-inertia", args.base_inertia), ("--base-com", args.base_com))  # fmt: skip
     floating_only = [option for option, value in given if value]
     if floating_only:

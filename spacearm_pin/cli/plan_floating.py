@@ -40,7 +40,7 @@ def _refuse_fixed_base_options(args: argparse.Namespace) -> None:
 
 
 def _start(args: argparse.Namespace, robot, attitude) -> Any:
-    """Start joints: the IK of ``--start`` (X,Y,Z, base frame), else the middle of the joint ranges."""
+    """Start joints: ``--q0``, or the IK of ``--start`` (X,Y,Z, base frame), else the middle of the joint ranges."""
     import numpy as np
 
     from ..motion.min_rotation import fixed_base_ik
@@ -48,6 +48,18 @@ def _start(args: argparse.Namespace, robot, attitude) -> Any:
 
     lower, upper, _ = robot.joint_ranges()
     middle = np.where(np.isfinite(lower + upper), 0.5 * (lower + upper), 0.0)
+    if args.q0 is not None:
+        if args.start is not None:
+            raise UsageError("--q0 and --start both give the start: leave one out")
+        q0 = np.array(parse_vector(args.q0, length=robot.n, name="--q0"))
+        outside = [k for k in range(robot.n) if not lower[k] <= q0[k] <= upper[k]]
+        if outside:
+            k = outside[0]
+            raise UsageError(
+                f"--q0: joint {k + 1} ({robot.joint_names[k]}) at {q0[k]:g} is outside its range "
+                f"[{lower[k]:g}, {upper[k]:g}]"
+            )
+        return q0
     if args.start is None:
         return middle
     start = np.array(parse_vector(args.start, length=3, name="--start"))
