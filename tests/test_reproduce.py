@@ -513,14 +513,14 @@ def test_every_verdict_and_number_of_the_readme_claim_table(report):
     assert _printed(fixed["tracked_inertial"]["miss_m"], "2e-11")
     # spared: at most 0.572 deg (bound 0.656 deg = a tenth of the sec. 2.2 motion's 6.56), final 0.108 deg, miss
     # 0.392 mm, no contact, 863 s; the paper's plans 6.56 to 9.53 deg and 360 to 519 mm; peak torques 4.21, 11.7,
-    # 6.99 N m against the sec. 2.2 plan's 15.6, 5.01, 2.96 (its RNEA torques, as the 2.2 claim has them) and 3593
+    # 6.98 N m against the sec. 2.2 plan's 15.6, 5.01, 2.96 (its RNEA torques, as the 2.2 claim has them) and 3593
     spared = numbers("spared")
     ours, paper = spared["ours"], spared["paper"]
     sec22 = math.degrees(fixed["default"]["sec. 2.2 quintic"]["max_rotation_rad"])
     assert spared["bound_deg"] == pytest.approx(sec22 / 10, rel=1e-5) and _printed(spared["bound_deg"], "0.656")
     assert _printed(ours["largest_rotation_deg"], "0.572") and _printed(ours["final_rotation_deg"], "0.108")
     assert _printed(1e3 * ours["miss_m"], "0.392") and ours["contact"] is None and round(ours["duration_s"]) == 863
-    assert [_printed(x, s) for x, s in zip(ours["peak_torques"], ("4.21", "11.7", "6.99"), strict=True)] == [True] * 3
+    assert [_printed(x, s) for x, s in zip(ours["peak_torques"], ("4.21", "11.7", "6.98"), strict=True)] == [True] * 3
     turns = [p["largest_rotation_deg"] for p in paper.values()]
     assert _printed(min(turns), "6.56") and _printed(max(turns), "9.53")
     assert _printed(1e3 * min(p["miss_m"] for p in paper.values()), "360")
@@ -549,7 +549,7 @@ def test_the_spared_claim_is_the_stored_plan_reflown_independently(report):
     assert abs(ours["miss_m"] - found["miss_m"]) <= SPARED_MISS_TOL, found
     assert claim["verdict"] == "confirmed" and math.degrees(found["largest_rad"]) <= BOUND_DEG
     assert found["miss_m"] <= 0.050 and ours["within_joint_ranges"] and ours["largest_joint_rate_share"] <= 1.0
-    assert ours["peak_tip_speed_m_s"] <= 0.3 and ours["rows"] == math.ceil(ours["duration_s"] * 10) + 1
+    assert ours["peak_tip_speed_m_s"] <= 0.3 and ours["rows"] == math.ceil(ours["duration_s"] * ours["rate_hz"]) + 1
 
 
 def test_the_spared_figure_states_the_numbers_of_report_json(runs, report):

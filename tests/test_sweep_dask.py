@@ -77,6 +77,11 @@ def _kill_when_parts_appear(parts: Path, pids: list[int], count: int, killed: li
 def test_a_worker_killed_mid_sweep_the_sweep_completes(tmp_path, capsys, monkeypatch):
     from distributed import LocalCluster
 
+    from spacearm_pin.sweep.engine import BLAS_THREAD_VARIABLES
+
+    for name in BLAS_THREAD_VARIABLES:  # Dask's own LocalCluster sets them in this process: put back after
+        monkeypatch.setenv(name, "")  # (records the value to put back, also when there is none)
+        monkeypatch.delenv(name)
     spec = _spec(tmp_path)
     serial = _in_process(tmp_path, spec, monkeypatch)
     with LocalCluster(

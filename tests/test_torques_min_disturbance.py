@@ -257,6 +257,8 @@ def test_bad_combinations_are_one_line_exit_2_and_nothing_written(capsys, tmp_pa
          .replace("\n0.55", "\n4,0.55"), ("--robot", "panda", "--method", "min-rotation"), "leave the t column out"),
         ("x,y,z,roll,pitch,yaw\n0.612,0.0,0.556,3.1,0,0\n0.5,0.1,0.5,3.1,0,0.2\n",
          ("--robot", "panda", "--method", "reactionless"), "at least 9 moving revolute"),
+        ("x,y,z,roll,pitch,yaw\n0.612,0.0,0.556,3.1,0,0\n0.5,0.1,0.5,3.1,0,0.2\n",
+         ("--robot", "panda", "--method", "min-rotation"), "plans the frame's position only"),
     ],
 )  # fmt: skip
 def test_bad_planner_inputs_are_one_line_exit_2(capsys, tmp_path, waypoints, argv, words):

@@ -484,6 +484,7 @@ def bench_contacts(repeat: int) -> list[str]:
 
     arm = load_robot(with_visuals=False)
     collision = load_collision_model(arm.path, arm.model)
+    assert collision is not None  # the arm's URDF has its collision geometry
     t = np.linspace(0.0, 60.0, 60_001)
     q = np.stack([0.5 * np.sin(t / 5), 0.3 + 0.4 * np.sin(t / 7), -0.5 * np.sin(t / 3)], axis=1)
     counts: list[int] = []
@@ -496,6 +497,7 @@ def bench_contacts(repeat: int) -> list[str]:
     sweep = best(lambda: timed(lambda: counts.append(check_motion(collision, t, q).evaluations)), repeat)
     panda = load_robot(find_robot_urdf("panda"), with_visuals=False)
     hulls = load_collision_model(panda.path, panda.model)
+    assert hulls is not None
     zero = np.zeros(panda.model.nv)
     one = best(lambda: timed(lambda: hulls.distances(zero)), repeat)
     return [

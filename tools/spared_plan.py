@@ -2,7 +2,7 @@
 
 Runs the optimiser exactly as ``spacearm plan --base floating --method min-rotation --goal
 2.0,0.8,0.9`` does (the default satellite, the start at the middle of the joint ranges, the arm's
-collision model, ``cli/plan_floating.py``'s ``MIN_ROTATION_SETTINGS``) and writes the found
+collision model, ``motion/min_rotation_waypoints.py``'s ``MIN_ROTATION_SETTINGS``) and writes the found
 path's parameters (start and final joints, interior control points, gait) with what produced
 them. ``spacearm reproduce`` rebuilds, times, flies and scores the path from them (it trusts
 nothing else in the file).
@@ -38,12 +38,12 @@ def spared_plan(out: Path) -> dict:
     """Plan the sec. 2.2 goal with ``plan``'s settings and write the stored plan to ``out``; return the document."""
     import spacearm_pin
     from spacearm_pin.atomic import write_text_atomic
-    from spacearm_pin.cli.plan_floating import MIN_ROTATION_SETTINGS
     from spacearm_pin.finite import quiet_floating_point
     from spacearm_pin.model.collision import load_collision_model
     from spacearm_pin.model.floating import load_floating_robot
     from spacearm_pin.model.robot import load_robot
     from spacearm_pin.motion.min_rotation import min_rotation_path
+    from spacearm_pin.motion.min_rotation_waypoints import planner_settings
     from spacearm_pin.reproduce.run import INVERSE_TARGET
     from spacearm_pin.reproduce.spared_plan import path_parameters, plan_document
     from spacearm_pin.text import json_text
@@ -54,14 +54,15 @@ def spared_plan(out: Path) -> dict:
     q0 = np.where(np.isfinite(lower + upper), 0.5 * (lower + upper), 0.0)  # plan's default start
     began, began_cpu = time.perf_counter(), time.process_time()
     with quiet_floating_point():
-        found = min_rotation_path(robot, INVERSE_TARGET, q0, collision=collision, **MIN_ROTATION_SETTINGS)
+        settings, collision = planner_settings(robot, collision)  # plan's own
+        found = min_rotation_path(robot, INVERSE_TARGET, q0, collision=collision, **settings)
     goal = ",".join(f"{x:g}" for x in INVERSE_TARGET)
     document = plan_document(
         path_parameters(found), INVERSE_TARGET, robot.satellite.to_dict(), robot.tool_frame,
         generator={
             "tool": "tools/spared_plan.py", "spacearm_pin_version": spacearm_pin.__version__, "git_commit": _commit(),
             "equivalent_command": f"spacearm plan --base floating --method min-rotation --goal {goal}",
-            "settings": MIN_ROTATION_SETTINGS, "planning_s": time.perf_counter() - began,
+            "settings": settings, "planning_s": time.perf_counter() - began,
             "planning_cpu_s": time.process_time() - began_cpu,
         },
         planner={  # the optimiser's own figures, for information: the reproduction re-flies and re-scores

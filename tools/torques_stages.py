@@ -56,6 +56,7 @@ def main() -> None:
         robot = motion_robot(options)
         t = tick("robot", t)
         collision = load_collision_model(robot.path, robot.model)
+        assert collision is not None  # the arm's URDF has its collision geometry
         t = tick("collision model", t)
         waypoints = read_waypoints(options.waypoints, robot.joint_names, robot.model.nv)
         with quiet_floating_point():

@@ -472,6 +472,11 @@ def plan_profile(
         raise WaypointError(
             waypoints.path, "has a t column, and --method min-rotation times its segments: leave the t column out"
         )
+    if method == "min-rotation" and waypoints.rotations is not None:
+        raise WaypointError(
+            waypoints.path, "has orientation columns, and --method min-rotation plans the frame's position only: "
+            "leave them out, or use --method jacobian (or reactionless, 9 moving joints) to track the orientation",
+        )  # fmt: skip
     if path == "line" and waypoints.kind != "xyz":
         raise WaypointError(
             waypoints.path, "--path line moves the frame along straight lines: expected x,y,z waypoints"

@@ -30,9 +30,11 @@ from ..model.limits import CAPTURE_TOLERANCE, TIP_SPEED_LIMIT, TIP_SPEED_RTOL
 CLAIM_ID = "spared"
 #: Ours must turn the satellite by at most this share of the paper's sec. 2.2 motion (the issue's target).
 SHARE_OF_PAPER = 0.1
-#: Rows per second at which our plan is timed and flown (an 863 s motion: 8631 rows; its 40 loops
-#: take 21.6 s each, over 200 rows apiece).
-SPARED_RATE = 10.0
+#: Rows per second at which our plan is timed and flown (an 863 s motion: 17 261 rows; its 40 loops
+#: take 21.6 s each, over 400 rows apiece). At 20 Hz the satellite's attitude is a Magnus quadrature
+#: on the rows (``floating_motion.magnus_attitudes`` vouches for it); at 10 Hz its estimate failed and
+#: ``solve_ivp`` took 4.5 s of CPU against 1.9 s, for the same rotation to 2.5e-7 rad (40 Hz: 5e-10).
+SPARED_RATE = 20.0
 #: The paper's plans compared (names of the fixed-base check's motions).
 PAPER_PLANS = ("sec. 2.2 quintic", "linear, 0.3 m/s", "bisection, 0.3 m/s")
 #: Figures.

@@ -153,6 +153,7 @@ class DaskCluster:
         self.client: Any = None
         self.cluster: Any = None
         self.scratch: str | None = None
+        self._saved_environ: dict[str, str | None] = {}
         self.description = scheduler or f"{self.workers} local Dask worker process(es)"
 
     def __enter__(self) -> DaskCluster:
@@ -161,7 +162,7 @@ class DaskCluster:
 
         try:
             if self.scheduler is None:
-                saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+                self._saved_environ = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
                 # Dask's scratch space (lock files it leaves behind) in a folder of ours, removed at the end
                 self.scratch = tempfile.mkdtemp(prefix="spacearm-dask-")
                 try:
@@ -172,11 +173,7 @@ class DaskCluster:
                             dashboard_address=None, silence_logs=logging.ERROR, preload=[__name__],
                         )  # fmt: skip
                 finally:  # Dask's nanny sets them in this process too before it spawns a worker
-                    for name, value in saved.items():
-                        if value is None:
-                            os.environ.pop(name, None)
-                        else:
-                            os.environ[name] = value
+                    self._restore_environ()
                 self.client = Client(self.cluster)
             else:
                 _probe(self.scheduler)
@@ -203,6 +200,14 @@ class DaskCluster:
             raise SweepRuntimeError(f"cannot start a local Dask cluster of {self.workers} worker(s): {exc}") from None
         return self
 
+    def _restore_environ(self) -> None:
+        """Put back this process's BLAS thread variables as they were before the local cluster started."""
+        for name, value in self._saved_environ.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
     def __exit__(self, *exc: Any) -> None:
         import contextlib
 
@@ -211,6 +216,7 @@ class DaskCluster:
                 with contextlib.suppress(Exception):
                     thing.close()
         self.client = self.cluster = None
+        self._restore_environ()  # a nanny that restarted a killed worker set them again
         if self.scratch is not None:
             shutil.rmtree(self.scratch, ignore_errors=True)
             self.scratch = None
