@@ -63,6 +63,9 @@ def _parse(spec, options: dict[str, Any]) -> argparse.Namespace:
         return build_parser().parse_args([spec.command, *_argv(spec.command, options)])
     except UsageError as exc:
         raise UsageError(f"{spec.path}: options: {exc}") from None
+    except SystemExit:  # help = true (or "he", argparse's abbreviation) printed the help and exits 0
+        raise UsageError(f"{spec.path}: options: help is no option of a sweep; expected the command's options "
+                         f"(spacearm {spec.command} --help lists them)") from None  # fmt: skip
 
 
 def _job_options(spec, args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
@@ -204,7 +207,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                    "--out (worst URDF)": None if worst_urdf is None else str(worst_urdf)}, inputs=inputs)  # fmt: skip
     _check_scheduler(args)
     key = fingerprint({"job": job.__dict__, "samples": samples})
-    store = PartStore(out, job.columns, key)
+    store = PartStore(out, job.columns, key, samples)
     done = store.open(args.resume)
     progress.configure(not args.json, "spacearm sweep")
     executor = _executor(args, len(samples) - len(done))

@@ -82,14 +82,21 @@ class PartStore:
         out: the final Parquet file.
         columns: the rows' columns.
         key: :func:`fingerprint` of the sweep.
+        samples: every sample's parameters (column -> value), in order: a part's rows must be
+            samples of this sweep with these parameters (``None``: not checked).
     """
 
-    def __init__(self, out: str | Path, columns: Sequence[str], key: str):
+    def __init__(self, out: str | Path, columns: Sequence[str], key: str,
+                 samples: Sequence[dict[str, Any]] | None = None):  # fmt: skip
         self.out = Path(out)
         self.folder = self.out.with_name(self.out.name + ".parts")
-        self.columns, self.key = list(columns), key
+        self.columns, self.key, self.samples = list(columns), key, samples
 
     def _description(self) -> dict[str, Any] | None:
+        from ..atomic import input_problem
+
+        if input_problem(self.folder / DESCRIPTION) is not None:  # a FIFO there would block the read
+            return None
         try:
             data = json.loads((self.folder / DESCRIPTION).read_text(encoding="utf-8"))
         except (OSError, ValueError):
@@ -176,7 +183,25 @@ class PartStore:
         if table.column_names != self.columns or table.column("sample").null_count:
             raise ResumeError(part, f"is not a part of this sweep (its columns differ); move it out of "
                               f"{self.folder.name} (its sample(s) are then computed again)")  # fmt: skip
+        problem = self._sample_problem(table)
+        if problem is not None:
+            raise ResumeError(part, f"is not a part of this sweep ({problem}); move it out of {self.folder.name} "
+                              "(its sample(s) are then computed again)")  # fmt: skip
         return table
+
+    def _sample_problem(self, table) -> str | None:
+        """Why a part's rows are not samples of this sweep (a sample number or parameter differs), or ``None``."""
+        if self.samples is None:
+            return None
+        count = len(self.samples)
+        parameters = {c: table.column(c).to_pylist() for c in (self.samples[0] if count else ())}
+        for row, number in enumerate(table.column("sample").to_pylist()):
+            if not 0 <= number < count:
+                return f"sample {number}, expected 0 to {count - 1}"
+            for column, value in self.samples[number].items():
+                if parameters[column][row] != value:
+                    return f"sample {number} has {column} = {parameters[column][row]!r}, this sweep's is {value!r}"
+        return None
 
     def remove(self) -> None:
         """Remove what the sweep wrote in the part folder (ours: it has our description), then the folder if empty.

@@ -23,6 +23,7 @@ a seed, a grid or range that makes a mass (or another positive quantity) zero or
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,6 +46,8 @@ MAX_CHUNK = 100_000
 NORMAL_MARGIN_SIGMAS = 3.0
 #: Options a sweep refuses: per-sample files and exit codes have no meaning in a sweep.
 REFUSED_OPTIONS = ("out", "plot", "json", "report", "strict", "html")
+#: An option's name as the spec gives it (the command line's without the dashes).
+OPTION_NAME = re.compile(r"[a-z][a-z0-9]*(?:[_-][a-z0-9]+)*")
 
 
 class SweepSpecError(SpacearmError):
@@ -117,6 +120,11 @@ def read_spec(path: str | Path) -> SweepSpec:
     if not isinstance(options, dict):
         raise SweepSpecError(path, "options", "expected a table of the command's options")
     for key in options:
+        if not OPTION_NAME.fullmatch(key):
+            raise SweepSpecError(path, f"options.{key!r}", "expected an option's name without its dashes (base_mass)")
+        if "help".startswith(key):  # argparse takes --he for --help: it would print the help and exit
+            raise SweepSpecError(path, f"options.{key}", f"a sweep runs {command}, it prints no help: leave it out "
+                                 f"(spacearm {command} --help lists the options)")  # fmt: skip
         if key.replace("-", "_") in REFUSED_OPTIONS:
             raise SweepSpecError(
                 path, f"options.{key}", "a sweep writes no per-sample files or exit codes: leave it out"
