@@ -20,7 +20,7 @@ from typing import Any
 
 from .latex_symbols import default_symbol, load_symbol_map
 from .latex_text import Equation, LatexModelError, equations_from_latex, tokenize
-from .sympy_model import MAX_LISTED, SymbolicModel
+from .sympy_model import MAX_LISTED, SymbolicModel, power_problem
 
 
 def _read(path: str) -> str:
@@ -133,6 +133,12 @@ def latex_expressions(
     table = parameter_table(robot)
     equations = _by_joint(path, equations_from_latex(text, path), nv)
     parsed = [_parse(path, eq) for eq in equations]
+    for eq, (expr, names) in zip(equations, parsed, strict=True):
+        problem = power_problem(expr)  # before the names are replaced (that would evaluate a tower of powers)
+        if problem is not None:
+            for k, name in enumerate(names):
+                problem = problem.replace(f"X_{{{k}}}", name)
+            raise LatexModelError(path, f"line {eq.line}: \\tau_{eq.joint}: {problem}")
     q, qd, qdd = joint_symbols(nv)
     local = {str(s): s for s in (*q, *qd, *qdd)} | dict(table.symbols)
     meanings: dict[str, Any] = {}
@@ -147,6 +153,9 @@ def latex_expressions(
         except (sp.SympifyError, SyntaxError, TypeError) as exc:
             where = f"--symbols {symbols}" if name in overrides else "the default map"
             raise LatexModelError(path, f"{where}: {name} = {value!r} is not SymPy text ({exc})") from None
+        if not isinstance(meanings[name], sp.Expr):  # "sin" alone is a function, not a quantity
+            where = f"--symbols {symbols}" if name in overrides else "the default map"
+            raise LatexModelError(path, f'{where}: {name} = {value!r} is not a quantity (expected e.g. "qd2 + qd3")')
     if unknown:
         shown = ", ".join(unknown[:MAX_LISTED]) + (
             f", ... ({len(unknown)} in all)" if len(unknown) > MAX_LISTED else ""

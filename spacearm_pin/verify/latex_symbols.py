@@ -40,6 +40,12 @@ from .latex_text import LatexModelError, tokenize
 ARM_SCALAR_INERTIA = {"I_1": "I1zz", "I_2": "I2yy", "I_3": "I3yy"}
 _JOINT = re.compile(r"(?P<acc>\\ddot|\\dot)?(?:\\theta|\\vartheta|q)_(?P<i>\d+)")
 _TRIG = re.compile(r"(?P<f>[sScC])_(?P<i>\d+)")
+#: The tokens of a map's SymPy text: names, decimal numbers, + - * / ** ^ and brackets (SymPy's
+#: ``sympify`` runs the text as Python, so nothing else: no dots, quotes, brackets or commas).
+_NUMBER_TEXT = r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+_TOKEN = re.compile(rf"\s*(?:(?P<name>[A-Za-z][A-Za-z0-9_]*)|{_NUMBER_TEXT}|\*\*|[-+*/^()])")
+#: The functions a map's text may call.
+MAP_FUNCTIONS = ("sin", "cos", "tan", "cot", "sec", "csc", "sqrt", "exp", "log", "Abs", "sign")
 
 
 def _indices(digits: str, nv: int) -> list[int] | None:
@@ -82,6 +88,20 @@ def default_symbol(name: str, nv: int, parameters: Mapping[str, float]) -> str |
     return None
 
 
+def text_problem(text: str) -> str | None:
+    """Why a map value is not plain SymPy text (see :data:`_TOKEN`, :data:`MAP_FUNCTIONS`), or ``None``."""
+    position = 0
+    while position < len(text.rstrip()):
+        match = _TOKEN.match(text, position)
+        if match is None:
+            return f"unexpected {text[position:].strip()[:20]!r}"
+        name = match.group("name")
+        if name is not None and text[match.end() :].lstrip().startswith("(") and name not in MAP_FUNCTIONS:
+            return f"{name}(...) is not a function of the map (expected {', '.join(MAP_FUNCTIONS)})"
+        position = match.end()
+    return None if text.strip() else "empty text"
+
+
 def normalised_key(key: str, path: str) -> str:
     """The normalised form of a map key (it must name exactly one quantity).
 
@@ -108,7 +128,12 @@ def load_symbol_map(path: str | Path) -> dict[str, str | float]:
     """
     import tomllib
 
+    from ..atomic import input_problem
+
     shown = str(path)
+    problem = input_problem(shown)
+    if problem is not None:  # a FIFO would block, /dev/zero would fill the memory
+        raise LatexModelError(shown, f"the symbol map {problem} (expected a TOML file)")
     try:
         raw: dict[str, Any] = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
@@ -123,5 +148,11 @@ def load_symbol_map(path: str | Path) -> dict[str, str | float]:
             raise LatexModelError(
                 shown, f'{key!r} = {value!r}: expected SymPy text in the robot\'s symbols ("qd2 + qd3") or a number'
             )
+        problem = text_problem(value) if isinstance(value, str) else None
+        if problem is not None:
+            raise LatexModelError(
+                shown, f"{key!r} = {value!r}: {problem}; expected SymPy text in the robot's symbols (\"qd2 + qd3\", "
+                "\"sin(q2)\") or a number",
+            )  # fmt: skip
         out[normalised_key(key, shown)] = value
     return out

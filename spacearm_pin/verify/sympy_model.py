@@ -35,6 +35,9 @@ from .models import DynamicsModel, describe_exception
 
 #: How many unknown names an error lists before "...".
 MAX_LISTED = 12
+#: Largest magnitude of a power's exponent in a model: rigid-body equations have small powers
+#: (rates squared, a sine squared); ``qdd1**99999999`` or ``10**(10**(10**10))`` would hang SymPy.
+MAX_POWER = 100
 
 
 class SymbolicModelError(SpacearmError):
@@ -79,6 +82,29 @@ def is_sympy_object(value: Any) -> bool:
     return False
 
 
+def power_problem(expr: Any) -> str | None:
+    """Why ``expr`` is no torque expression (a relation, an exponent beyond :data:`MAX_POWER`), or ``None``.
+
+    Looks at the expression as given (nothing is evaluated: a tower of powers stays unevaluated).
+    """
+    import sympy as sp
+
+    if not isinstance(expr, sp.Expr):
+        return f"{_short(expr)} ({type(expr).__name__}) is no expression: expected a torque, e.g. m1*qdd1"
+    for node in sp.preorder_traversal(expr):
+        if not isinstance(node, sp.Pow) or not node.exp.is_number:
+            continue
+        exponent = node.exp if node.exp.is_Number else node.exp.evalf(15)  # mpmath: a huge exponent is cheap
+        if not exponent.is_extended_real or abs(exponent) > MAX_POWER:
+            return f"power {_short(node)}: expected exponents within +-MAX_POWER = {MAX_POWER}"
+    return None
+
+
+def _short(value: Any) -> str:
+    text = str(value)
+    return text if len(text) <= 60 else f"{text[:40]}...({len(text)} characters)"
+
+
 def takes_no_arguments(fn: Callable[..., Any]) -> bool:
     """True for a function callable without arguments (a SymPy model's factory, not ``tau(q, qd, qdd)``)."""
     import inspect
@@ -109,7 +135,12 @@ def _as_list(spec: str, value: Any, nv: int) -> list[Any]:
         )
     if len(items) != nv:
         raise SymbolicModelError(spec, f"has {len(items)} expressions, expected {nv} (one tau per joint)")
-    return [sp.sympify(x) for x in items]
+    out = [sp.sympify(x) for x in items]
+    for i, expr in enumerate(out):
+        problem = power_problem(expr)
+        if problem is not None:
+            raise SymbolicModelError(spec, f"tau{i + 1}: {problem}")
+    return out
 
 
 class SymbolicModel(DynamicsModel):
