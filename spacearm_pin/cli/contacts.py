@@ -87,7 +87,9 @@ def info_collision(urdf) -> dict[str, Any]:
         check_one_dof_joints(robot.model)
         model = load_collision_model(robot.path, robot.model)
     except SpacearmError as exc:
-        return {"collision": None, "collision_note": str(exc)}
+        from ..text import one_line
+
+        return {"collision": None, "collision_note": one_line(str(exc))}  # Pinocchio's message has several lines
     if model is None:
         return {"collision": None, "collision_note": "no <collision> element"}
     lower, upper = angle_limits(robot.model)

@@ -24,6 +24,9 @@ from .robot import joint_axis_in_joint_frame, load_robot
 PARSER_RTOL = 1e-9
 #: Absolute tolerance [SI] below which a difference is round-off.
 PARSER_ATOL = 1e-12
+#: Below this mass [kg] Pinocchio's sum of inertias divides the first moment by this, not by the
+#: mass (``1 / max(m, eps)``): its CoM of the body is then m / eps times the URDF's, and immaterial.
+PINOCCHIO_MASS_EPS = float(np.finfo(float).eps)
 
 _PINOCCHIO_TYPES = {
     "revolute": ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"),
@@ -111,7 +114,7 @@ def compare_parsed(params: UrdfParams, model: pin.Model) -> CrosscheckReport:
         item = f"link {'+'.join(links)}" + (f" (body of joint {body})" if body != ROOT_BODY else "")
         pin_inertia = model.inertias[joint_id]
         compare(item, "mass [kg]", pin_inertia.mass, mass)
-        if mass > 0.0:
+        if mass > PINOCCHIO_MASS_EPS:
             compare(item, "CoM [m]", pin_inertia.lever, com)
         compare(item, "inertia [kg m^2]", pin_inertia.inertia, inertia)
 

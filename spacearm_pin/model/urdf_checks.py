@@ -108,10 +108,14 @@ def _check_link(check: _Checker, link: ET.Element, name: str) -> None:
             geometry = shape.find("geometry")
             for element in () if geometry is None else list(geometry):
                 sizes = {"box": ("size", 3), "cylinder": ("radius", 1), "sphere": ("radius", 1), "mesh": ("scale", 3)}
+                values: list[float] = []
                 if element.tag in sizes and element.get(sizes[element.tag][0]) is not None:
-                    check.numbers(where, element, *sizes[element.tag])
+                    values = check.numbers(where, element, *sizes[element.tag])
                 if element.tag == "cylinder" and element.get("length") is not None:
-                    check.number(where, element, "length")
+                    values.append(check.number(where, element, "length"))
+                if element.tag != "mesh" and any(v < 0.0 for v in values):  # a mesh's negative scale mirrors it
+                    raise check.fail(f"{where}: <{tag}> <{element.tag}> has a negative size {values}, expected "
+                                     "sizes >= 0 [m]")  # fmt: skip
 
 
 def _check_joint(check: _Checker, joint: ET.Element, name: str) -> str:
@@ -184,10 +188,10 @@ def check_urdf_tree(root: ET.Element, path: str) -> None:
         UrdfError: a missing or duplicate name; a joint naming an unknown link, a link with two
             parent joints, a joint whose child is its own parent, a cycle, several roots; an
             unknown joint type; a number that is not a finite decimal (NaN, inf, 1e999, hex),
-            a zero axis, a negative mass, effort or velocity limit, a lower limit above the
-            upper one, an ``<inertial>`` without ``<mass>`` or ``<inertia>``; more than
-            :data:`MAX_LINKS` links, :data:`MAX_DOF` degrees of freedom or a chain deeper than
-            :data:`MAX_DEPTH` links.
+            a zero axis, a negative mass, effort or velocity limit, a negative box, sphere or
+            cylinder size, a lower limit above the upper one, an ``<inertial>`` without ``<mass>``
+            or ``<inertia>``; more than :data:`MAX_LINKS` links, :data:`MAX_DOF` degrees of
+            freedom or a chain deeper than :data:`MAX_DEPTH` links.
     """
     check = _Checker(path)
     stack = [(root, 1)]
