@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -52,9 +53,16 @@ def cmd_derive(args: argparse.Namespace) -> int:
     fmt = fmt or "text"
     name = "tau_model"
     if fmt == "matlab" and args.out:
+        from ..symbolic.codegen import MATLAB_KEYWORDS, MATLAB_NAME_LENGTH
+
         name = Path(args.out).stem
-        if not name.isidentifier():
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name):  # a letter first, ASCII (Octave's identifiers)
             raise UsageError(f"--out {args.out!r}: a MATLAB function file's name must be an identifier (tau_arm.m)")
+        if name in MATLAB_KEYWORDS or len(name) > MATLAB_NAME_LENGTH:
+            raise UsageError(
+                f"--out {args.out!r}: {name!r} cannot name a MATLAB function (a keyword, or longer than "
+                f"MATLAB_NAME_LENGTH = {MATLAB_NAME_LENGTH}); expected another name, e.g. tau_arm.m"
+            )
     floating = floating_robot(args)
     robot = motion_robot(args) if floating is None else floating
     n = robot.model.nv if floating is None else floating.n

@@ -15,6 +15,16 @@ from sympy.printing.repr import ReprPrinter
 from .derive import SymbolicDynamics
 
 FORMATS = ("text", "latex", "python", "matlab", "sympy")
+#: Words a MATLAB/Octave function may not be named (``iskeyword`` of both), and the longest name
+#: (``namelengthmax``: a longer one is cut, and no longer the file's name).
+_MATLAB_KEYWORDS_TEXT = (
+    "__FILE__ __LINE__ arguments break case catch classdef continue do else elseif end end_try_catch "
+    "end_unwind_protect endarguments endclassdef endenumeration endevents endfor endfunction endif endmethods "
+    "endparfor endproperties endspmd endswitch endwhile enumeration events for function global if methods "
+    "otherwise parfor persistent properties return spmd switch try until unwind_protect unwind_protect_cleanup while"
+)
+MATLAB_KEYWORDS = frozenset(_MATLAB_KEYWORDS_TEXT.split())
+MATLAB_NAME_LENGTH = 63
 
 
 def _terms(dyn: SymbolicDynamics, i: int) -> list[tuple[sp.Expr, sp.Expr]]:
