@@ -100,3 +100,19 @@ def test_a_symbol_map_that_is_a_fifo_is_one_line_not_a_hang(tmp_path):
     os.mkfifo(tmp_path / "map.toml")
     proc = run_cli(["verify", "--model", tex, "--symbols", tmp_path / "map.toml"], timeout=60)
     assert_one_line_error(proc, 2, ["map.toml", "is not a regular file (a FIFO)", "expected a TOML file"])
+
+
+def test_a_latex_model_that_is_a_fifo_is_one_line_not_a_hang(tmp_path):
+    """``--model eqs.tex`` read a FIFO with read_text: blocked for ever."""
+    os.mkfifo(tmp_path / "eqs.tex")
+    proc = run_cli(["verify", "--model", tmp_path / "eqs.tex"], timeout=60)
+    assert_one_line_error(proc, 2, ["eqs.tex", "is not a regular file (a FIFO), expected a .tex file"])
+
+
+@pytest.mark.parametrize("suffix", ["", ":TAU"])
+def test_a_python_model_that_is_a_fifo_or_folder_is_not_called_missing(tmp_path, capsys, suffix):
+    """A FIFO or a folder named model.py was reported as "file model.py not found"."""
+    os.mkfifo(tmp_path / "model.py")
+    (tmp_path / "dir.py").mkdir()
+    _one_line(capsys, ["verify", "--model", f"{tmp_path / 'model.py'}{suffix}"], "is not a regular file (a FIFO)")
+    _one_line(capsys, ["verify", "--model", f"{tmp_path / 'dir.py'}{suffix}"], "dir.py: is a folder")

@@ -24,6 +24,11 @@ from .sympy_model import MAX_LISTED, SymbolicModel, power_problem
 
 
 def _read(path: str) -> str:
+    from ..atomic import input_problem
+
+    problem = input_problem(path)
+    if problem is not None and problem != "file not found":  # a FIFO would block, /dev/zero fill the memory
+        raise LatexModelError(path, f"{problem}, expected a .tex file")
     try:
         return Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -66,7 +66,10 @@ def _import(spec: str, target: str) -> ModuleType:
     if target.endswith(".py") or "/" in target or "\\" in target:
         path = Path(target)
         if not path.is_file():
-            raise ModelSpecError(spec, f"file {target} not found")
+            from ..atomic import input_problem
+
+            problem = input_problem(target) or "file not found"  # a folder or a FIFO is no missing file
+            raise ModelSpecError(spec, f"file {target}: {problem}" if path.exists() else f"file {target} not found")
         name = f"spacearm_user_{path.stem}"
         module_spec = importlib.util.spec_from_file_location(name, path)
         if module_spec is None or module_spec.loader is None:
