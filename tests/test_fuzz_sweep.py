@@ -101,3 +101,27 @@ def test_a_part_of_another_specs_sweep_is_refused(tmp_path, capsys, monkeypatch,
     foreign.unlink()  # moved away, as the message says: the sample is computed again
     assert main(["sweep", str(spec), "--out", str(tmp_path / "r.parquet"), "--resume", "--json"]) == 0
     assert pq.read_table(tmp_path / "r.parquet").column("payload").to_pylist() == [1.0, 2.0, 3.0]
+
+
+def test_a_csv_twin_or_default_table_that_is_not_a_sweeps_is_kept(tmp_path, capsys, monkeypatch, in_process):
+    """--out r.parquet replaced the user's own r.csv (never named), and no --out replaced the user's spec.parquet."""
+    spec = _write(tmp_path)
+    mine = tmp_path / "r.csv"
+    mine.write_text("my,own,data\n")
+    before = snapshot(tmp_path)
+    _one_line(capsys, 2, ["sweep", str(spec), "--out", str(tmp_path / "r.parquet")],
+              f"{mine} exists and is not a sweep's results", "move it away")  # fmt: skip
+    assert_unchanged(before, tmp_path)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "spec.parquet").write_text("mine\n")
+    before = snapshot(tmp_path)
+    _one_line(capsys, 2, ["sweep", str(spec)], "spec.parquet exists and is not a sweep's results")
+    assert_unchanged(before, tmp_path)
+    (tmp_path / "spec.parquet").unlink()
+    for _ in range(2):  # a sweep's own table and twin are replaced by the next run
+        assert main(["sweep", str(spec), "--json"]) == 0
+    assert pq.read_table(tmp_path / "spec.parquet").num_rows == 3
+    mine.unlink()
+    (tmp_path / "r.parquet").write_text("named on the command line: replaced\n")
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "r.parquet"), "--json"]) == 0
+    assert pq.read_table(tmp_path / "r.parquet").num_rows == 3

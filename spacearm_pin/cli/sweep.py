@@ -201,6 +201,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if path.exists() and not path.is_file():
             raise UsageError(f"--out {args.out!r}: {path} is not a regular file; expected a .parquet file name "
                              "(a sweep writes its .csv twin and a parts folder beside it)")  # fmt: skip
+    for path, named in ((out, args.out is not None), (csv, False)):  # the default --out and the twin: not named
+        if not named and path.is_file() and not _is_sweep_table(path):
+            raise UsageError(
+                f"{path} exists and is not a sweep's results (a sweep replaces only its own table and CSV twin); "
+                "move it away, or give --out a .parquet name whose .csv twin is free"
+            )
     worst_urdf = out.with_suffix(".worst.urdf") if any(p.link for p in spec.parameters) else None
     inputs = [spec.path, urdf, job_options.get("waypoints")]
     check_outputs({"--out": str(out), "--out (CSV)": str(csv), "--plot": args.plot,
@@ -272,6 +278,26 @@ def _finish(args, spec, options, job, table, urdf_text: str, out: Path, csv: Pat
     with at_once():  # the table last: a failure before it leaves the parts, which --resume joins
         write_results(table, out, csv)
     return {"command": spec.command, "results": str(out), "csv": str(csv), **summary}
+
+
+def _is_sweep_table(path: Path) -> bool:
+    """True for a table a sweep wrote (Parquet or CSV): columns ``sample`` first, ``error, warning`` last."""
+    if path.suffix == ".csv":
+        try:
+            with open(path, encoding="utf-8", errors="replace") as handle:
+                header = handle.readline(1 << 20).rstrip("\r\n")
+        except OSError:
+            return False
+        names = header.split(",")
+    else:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        try:
+            names = pq.read_schema(path).names
+        except (OSError, pa.ArrowException):
+            return False
+    return len(names) >= 3 and names[0] == "sample" and names[-2:] == ["error", "warning"]
 
 
 def _kept(store, samples: list, resumed: bool) -> str:
