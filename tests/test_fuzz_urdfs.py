@@ -5,16 +5,20 @@ coal got a negative box); a link of mass 1e-300 kg made ``info`` report that the
 DISAGREE (exit 1) on its CoM, a false alarm: below the machine epsilon Pinocchio's sum of
 inertias divides the first moment by epsilon, not by the mass, and the CoM of a body of no mass
 is immaterial; a mesh that coal cannot read (not an STL) printed Pinocchio's six-line message
-inside ``info``'s collision line.
+inside ``info``'s collision line. A ``--collision-pairs`` file that is a FIFO blocked the command
+for ever, and ``/dev/zero`` (size 0, so under the size limit) was read until the memory ran out.
 """
 
 from __future__ import annotations
+
+import os
 
 import pytest
 
 from spacearm_pin.cli import main
 from spacearm_pin.model.crosscheck import crosscheck_parsers
 
+from .hostile import assert_one_line_error, run_cli
 from .test_hostile_urdfs import joint, link, robot
 
 
@@ -70,3 +74,14 @@ def test_an_unreadable_mesh_is_one_collision_line_in_info(tmp_path, capsys):
     collision = [line for line in lines if line.startswith("collisions:")]
     assert len(collision) == 1 and "Hint: the mesh directory may be wrong." in collision[0], out
     assert not any(line.startswith(("Hint:", "message:", "at line:", ")")) for line in lines), out
+
+
+def test_a_collision_pairs_file_that_is_a_fifo_or_folder_is_one_line_not_a_hang(tmp_path):
+    path = tmp_path / "r.urdf"
+    sphere = '<collision><geometry><sphere radius="0.1"/></geometry></collision>'
+    path.write_text(robot(link("a"), _link_with("b", sphere), joint("j1", "a", "b")))
+    os.mkfifo(tmp_path / "pairs.srdf")
+    for pairs, fragment in ((tmp_path / "pairs.srdf", "is not a regular file (a FIFO)"), (tmp_path, "is a folder")):
+        proc = run_cli(["simulate", "--urdf", path, "--torque", "0", "--duration", "0.01", "--collision-pairs", pairs],
+                       timeout=60)  # fmt: skip
+        assert_one_line_error(proc, 2, [str(pairs), fragment, "expected an SRDF file"])

@@ -23,8 +23,14 @@ def read_collision_pairs(path: str | Path, links: set[str]) -> tuple[set[frozens
         ``(disabled, enabled)``: sets of link-name pairs.
 
     Raises:
-        CollisionPairsError: the file is missing, too large, not XML, or names an unknown link.
+        CollisionPairsError: the file is missing, not a regular file (a FIFO, a device), too
+            large, not XML, or names an unknown link.
     """
+    from ..atomic import input_problem
+
+    problem = input_problem(str(path))
+    if problem is not None and problem != "file not found":  # a FIFO would block, /dev/zero has no end
+        raise CollisionPairsError(str(path), f"{problem}, expected an SRDF file")
     path = Path(path)
     try:
         size = path.stat().st_size
