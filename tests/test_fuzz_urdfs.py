@@ -11,6 +11,7 @@ for ever, and ``/dev/zero`` (size 0, so under the size limit) was read until the
 
 from __future__ import annotations
 
+import json
 import os
 
 import pytest
@@ -85,3 +86,17 @@ def test_a_collision_pairs_file_that_is_a_fifo_or_folder_is_one_line_not_a_hang(
         proc = run_cli(["simulate", "--urdf", path, "--torque", "0", "--duration", "0.01", "--collision-pairs", pairs],
                        timeout=60)  # fmt: skip
         assert_one_line_error(proc, 2, [str(pairs), fragment, "expected an SRDF file"])
+
+
+def test_a_mimic_joint_is_named_in_info_not_silently_independent(tmp_path, capsys):
+    """Pinocchio ignores <mimic>: info said "2 degrees of freedom" and nothing of the coupling."""
+    path = tmp_path / "r.urdf"
+    mimic = joint("j2", "b", "c").replace("</joint>", '<mimic joint="j1" multiplier="2" offset="0.1"/></joint>')
+    path.write_text(robot(link("a"), link("b"), link("c"), joint("j1", "a", "b"), mimic))
+    capsys.readouterr()
+    assert main(["info", "--urdf", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "mimic        j2 = 2 * j1 + 0.1 in the URDF; Pinocchio ignores <mimic>" in out, out
+    assert main(["info", "--urdf", str(path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["mimic_joints"] == [{"joint": "j2", "mimics": "j1", "multiplier": 2.0, "offset": 0.1}]

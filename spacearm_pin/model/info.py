@@ -35,7 +35,9 @@ def robot_info(urdf: str | Path | None = None) -> dict[str, Any]:
         the URDF's own numbers a derivation starts from (``origin_rpy_rad`` and ``urdf_axis`` of
         each joint; ``inertial_origin_rpy_rad`` and ``urdf_inertia_kg_m2``, the six values of
         ``<inertia>`` in the axes of the inertial frame, of each link), ``parsers_agree`` and
-        ``parser_mismatches``, and ``gravity_m_s2`` (zero: the toolkit's default).
+        ``parser_mismatches``, ``gravity_m_s2`` (zero: the toolkit's default) and ``mimic_joints``
+        (each ``<mimic>`` of the URDF: ``joint``, ``mimics``, ``multiplier``, ``offset``; Pinocchio
+        ignores them, so every command moves such a joint as an independent one).
     """
     params = read_urdf_params(urdf)
     cross = crosscheck_parsers(params)
@@ -83,7 +85,22 @@ def robot_info(urdf: str | Path | None = None) -> dict[str, Any]:
         "parser_values_compared": cross.compared,
         "parser_mismatches": [str(m) for m in cross.mismatches],
         "gravity_m_s2": [0.0, 0.0, 0.0],
+        "mimic_joints": _mimic_joints(params.path),
     }
+
+
+def _mimic_joints(path: Any) -> list[dict[str, Any]]:
+    """The URDF's ``<mimic>`` elements (checked numbers: :mod:`.urdf_checks`), in the file's order."""
+    import xml.etree.ElementTree as ET
+
+    out = []
+    for joint in ET.parse(path).getroot().iter("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None:
+            multiplier, offset = float(mimic.get("multiplier", "1")), float(mimic.get("offset", "0"))
+            out.append({"joint": joint.get("name"), "mimics": mimic.get("joint"), "multiplier": multiplier,
+                        "offset": offset})  # fmt: skip
+    return out
 
 
 def _r(x: float | None) -> str:
@@ -146,6 +163,9 @@ def format_info(info: dict[str, Any]) -> str:
         f" on {info['parser_values_compared']} numbers",
     ]
     lines += [f"  mismatch: {m}" for m in info["parser_mismatches"]]
+    for m in info.get("mimic_joints", ()):
+        lines.append(f"mimic        {m['joint']} = {m['multiplier']:g} * {m['mimics']} + {m['offset']:g} in the URDF; "
+                     "Pinocchio ignores <mimic>: every command moves it as an independent joint")  # fmt: skip
     if info["inertia_warnings"]:
         lines.append("inertia warnings (data kept as given):")
         lines += [f"  {w}" for w in info["inertia_warnings"]]
