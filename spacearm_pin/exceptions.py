@@ -163,6 +163,8 @@ _ELSEWHERE = {
     "DeriveLimitError": "symbolic.derive",
     "DeriveBugError": "symbolic.derive",
     "FloatingLimitError": "symbolic.floating",
+    "SegmentError": "motion.min_rotation_waypoints",
+    "SparedPlanError": "reproduce.spared_plan",
 }
 
 
