@@ -157,6 +157,7 @@ def plan_floating(args: argparse.Namespace) -> int:
         sweep.feed(motion.t, motion.q)
     contacts = contact_summary(sweep)
     from ..model.limits import CAPTURE_TOLERANCE
+    from ..motion.frame_kinematics import joint_units
     from ..motion.limit_report import limit_report
 
     lower, upper, _ = robot.joint_ranges()
@@ -165,7 +166,7 @@ def plan_floating(args: argparse.Namespace) -> int:
     velocity = np.asarray(robot.model.velocityLimit[6:], float)
     limits = limit_report(
         motion.t, motion.q[:, moved], motion.qd[:, moved], lower[moved], upper[moved], velocity[moved],
-        [robot.joint_names[k] for k in moved],
+        [robot.joint_names[k] for k in moved], [joint_units(robot.model)[6 + k] for k in moved],
     )  # fmt: skip
 
     data = {

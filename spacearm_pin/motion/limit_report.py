@@ -32,6 +32,7 @@ class LimitReport:
         range_time_s: the first time [s] a joint is outside its range, ``None`` when none is.
         velocity_joint: the joint (name) with the largest rate against its limit.
         velocity_ratio: that joint's peak ``|q̇| / limit`` (above 1: over the limit).
+        range_unit: the unit of ``range_excess`` (``rad``, or ``m`` for a prismatic joint).
     """
 
     within_ranges: bool
@@ -41,6 +42,7 @@ class LimitReport:
     range_time_s: float | None
     velocity_joint: str | None
     velocity_ratio: float
+    range_unit: str = "rad"
 
     @property
     def ok(self) -> bool:
@@ -60,12 +62,12 @@ class LimitReport:
         if self.range_joint is None or self.range_excess is None:
             ranges = "no joint that moves has a finite range"
         elif self.within_ranges:
-            nearest = f"{self.range_joint} comes nearest: {-self.range_excess:.3g} from its end"
+            nearest = f"{self.range_joint} comes nearest: {-self.range_excess:.3g} {self.range_unit} from its end"
             ranges = f"within the joint ranges ({nearest})"
         else:
             ranges = (
-                f"NOT within the joint ranges: {self.range_joint} goes {self.range_excess:.3g} past its end "
-                f"(first joint out at t = {self.range_time_s:.4g} s)"
+                f"NOT within the joint ranges: {self.range_joint} goes {self.range_excess:.3g} {self.range_unit} past "
+                f"its end (first joint out at t = {self.range_time_s:.4g} s)"
             )
         speed = "within" if self.within_velocity else "NOT within"
         return (
@@ -82,6 +84,7 @@ def limit_report(
     upper: np.ndarray,
     velocity_limit: np.ndarray,
     names: list[str],
+    units: list[str] | None = None,
 ) -> LimitReport:
     """Check a motion's rows against the joint ranges and velocity limits.
 
@@ -93,6 +96,7 @@ def limit_report(
         upper: their upper ends, shape (n,) (``inf``: no range).
         velocity_limit: shape (n,) (0 or ``inf``: no limit, not checked).
         names: the joints' names, n of them.
+        units: their position units (``rad`` or ``m``), n of them (default all ``rad``).
     """
     q, qd = np.atleast_2d(q), np.atleast_2d(qd)
     bounded = np.isfinite(lower) & np.isfinite(upper)
@@ -100,9 +104,11 @@ def limit_report(
     range_joint: str | None = None
     range_excess: float | None = None
     range_time = None
+    range_unit = "rad"
     if np.any(bounded):
         worst = int(np.argmax(excess.max(axis=0)))
         range_joint, range_excess = names[worst], float(excess[:, worst].max())
+        range_unit = "rad" if units is None else units[worst]
         out = np.flatnonzero(np.any(excess > RANGE_TOL, axis=1))
         range_time = float(t[out[0]]) if len(out) else None
     limited = np.isfinite(velocity_limit) & (velocity_limit > 0)
@@ -114,5 +120,5 @@ def limit_report(
     within_ranges = range_excess is None or range_excess <= RANGE_TOL
     return LimitReport(
         within_ranges, velocity_ratio <= 1.0 + VELOCITY_TOL, range_joint, range_excess, range_time,
-        velocity_joint, velocity_ratio,
+        velocity_joint, velocity_ratio, range_unit,
     )  # fmt: skip

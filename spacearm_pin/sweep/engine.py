@@ -198,6 +198,9 @@ class DaskCluster:
         except RuntimeError as exc:  # a local worker process that does not start
             self.__exit__()
             raise SweepRuntimeError(f"cannot start a local Dask cluster of {self.workers} worker(s): {exc}") from None
+        except BaseException:  # an interrupt while the cluster starts: nothing of it (nor its scratch folder) stays
+            self.__exit__()
+            raise
         return self
 
     def _restore_environ(self) -> None:
