@@ -110,6 +110,7 @@ def test_reproduce_refuses_a_folder_with_a_foreign_report_json(work):
     assert_unchanged(before, work)
 
 
+@pytest.mark.slow  # two whole reproductions at once: 28 s on 2 cores
 def test_two_reproductions_at_once_replace_a_marked_folder_through_a_link(work):
     """The swap is safe with two runs into one folder; a marked folder is replaced; modes follow the umask."""
     fake_reproduction(work / "rep")

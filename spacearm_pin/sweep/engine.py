@@ -176,6 +176,8 @@ class DaskCluster:
                     self._restore_environ()
                 self.client = Client(self.cluster)
             else:
+                if self.scheduler.startswith("tls://") and not dask.config.get("distributed.comm.tls.ca-file", None):
+                    raise TypeError("no TLS configuration")  # said below, before any connection is tried
                 _probe(self.scheduler)
                 self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S)
                 # the workers' Python, Dask's packages and ours must be the client's
