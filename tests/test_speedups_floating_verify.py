@@ -1,11 +1,9 @@
-"""Issue 21: the reference of ``verify --base floating``, pipelined, against the straightforward computations.
+"""Issue 21: the reference of ``verify --base floating`` against the straightforward computation.
 
-``ReducedInverseDynamics.with_velocity_part`` (the reference's ``terms``) runs one chunk's
-batched RNEA and the rest of its arithmetic in a worker thread while the next chunk's CRBA
-loop runs, and reads ``H_mm`` from the CRBA's upper triangle by index. Checked on seeded states,
-over several chunks: bit for bit against the same arithmetic chunk by chunk in one thread
-(:meth:`_solve_chunk`), and against the full system solved state by state (Pinocchio's CRBA and
-RNEA, numpy's solve: zero momentum, zero base wrench), for a light and a very heavy satellite.
+``ReducedInverseDynamics.with_velocity_part`` (the reference's ``terms``) reads ``H_mm`` from the
+CRBA's upper triangle by index, chunk by chunk. Checked on seeded states over several chunks
+against the full system solved state by state (Pinocchio's CRBA and RNEA, numpy's solve: zero
+momentum, zero base wrench), for a light and a very heavy satellite.
 """
 
 from __future__ import annotations
@@ -53,21 +51,8 @@ def robot():
     return load_floating_robot(with_visuals=False)
 
 
-def test_pipelined_terms_are_the_chunk_by_chunk_ones_bit_for_bit(robot):
-    rows = 3 * CHUNK + 77  # four chunks: two in flight at a time
-    q, qd, qdd = _states(robot, rows)
-    total, velocity = ReducedInverseDynamics(robot).with_velocity_part(q, qd, qdd)
-    plain = ReducedInverseDynamics(robot)
-    for i in range(0, rows, CHUNK):
-        part = slice(i, i + CHUNK)
-        tau, _, _, inertia = plain._solve_chunk(q[part], qd[part], qdd[part], with_inertia=True)
-        assert np.array_equal(total[part], tau)
-        assert np.array_equal(velocity[part], tau - np.einsum("nij,nj->ni", inertia, qdd[part]))
-    assert np.array_equal(ReducedInverseDynamics(robot)(q, qd, qdd), total)  # solve(): the same torques
-
-
 @pytest.mark.parametrize("mass", [None, 1e8])
-def test_pipelined_terms_and_inertias_are_the_full_systems(robot, mass):
+def test_terms_and_inertias_are_the_full_systems(robot, mass):
     if mass is not None:  # a heavy satellite, its inertia kept: the exact path (H_b^-1 from Pinocchio's composite)
         model = robot.model.copy()
         body = model.inertias[1]

@@ -153,36 +153,6 @@ class ReducedInverseDynamics:
             return tau, v_b, -np.einsum("nij,nj->ni", h_b_inv, f_b)
         return tau, v_b, None, _reduced_inertia(mass, solved)
 
-    def _pipelined_chunks(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, with_inertia: bool) -> list[tuple]:
-        """:meth:`_solve_chunk` of every chunk, in order; one chunk's RNEA runs while the next one's CRBA loop does.
-
-        The CRBA loop holds the GIL (one Pinocchio call per state): this thread runs it and nothing
-        else. The batched RNEA does not hold the GIL, nor do numpy's loops over a chunk's arrays:
-        they run in a worker thread, on a second core at little wall time. The same arrays and the
-        same operations as chunk by chunk (the chunks' blocks are not cached: every state is new).
-        """
-        starts = range(0, len(q), CHUNK)
-        if len(starts) < 2:
-            return [
-                self._solve_chunk(q[i : i + CHUNK], qd[i : i + CHUNK], qdd[i : i + CHUNK], with_inertia) for i in starts
-            ]
-        from concurrent.futures import Future, ThreadPoolExecutor
-
-        def rest(matrices: tuple[np.ndarray, ...], qd: np.ndarray, qdd: np.ndarray) -> tuple[Any, ...]:
-            prepared = self._inputs(self._blocks_from(*matrices), qd, qdd)
-            return self._finish_chunk(prepared, self._rnea_chunk(prepared), with_inertia)
-
-        out: list[tuple[Any, ...]] = []
-        with ThreadPoolExecutor(max_workers=1) as worker:
-            pending: list[Future] = []
-            for i in starts:  # at most two chunks in flight: the memory stays that of two chunks
-                part = slice(i, i + CHUNK)
-                pending.append(worker.submit(rest, self._crba_matrices(q[part]), qd[part], qdd[part]))
-                if len(pending) > 1:
-                    out.append(pending.pop(0).result())
-            out.extend(future.result() for future in pending)
-        return out
-
     def _blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
         """Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), ``H_b^-1``, ``H_b^-1 H_bm``.
 
@@ -271,17 +241,18 @@ class ReducedInverseDynamics:
         """Torques at ``qdd`` and their velocity part ``c* = tau - H* qdd``, each (N, n).
 
         One CRBA and one RNEA per state: the inertial part ``H* qdd`` comes from the CRBA's blocks
-        (``H* = H_mm - H_bm^T H_b^-1 H_bm``), not from a second RNEA at zero acceleration. Over
-        several chunks this thread runs the CRBA loops and a worker thread the rest
-        (:meth:`_pipelined_chunks`: the same numbers).
+        (``H* = H_mm - H_bm^T H_b^-1 H_bm``), not from a second RNEA at zero acceleration, chunk by
+        chunk. (Running a chunk's RNEA and arithmetic in a worker thread while the next chunk's CRBA
+        loop runs was tried: slower on an idle 2-core machine, 0.43-0.46 s against 0.34-0.44 s for
+        100 000 states, the worker's numpy calls contending for the GIL with the CRBA loop.)
         """
         q, qd, qdd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
         total, velocity = [], []
-        for i, (tau, _, _, inertia) in zip(
-            range(0, len(q), CHUNK), self._pipelined_chunks(q, qd, qdd, True), strict=True
-        ):
+        for i in range(0, len(q), CHUNK):
+            part = slice(i, i + CHUNK)
+            tau, _, _, inertia = self._solve_chunk(q[part], qd[part], qdd[part], True)
             total.append(tau)
-            velocity.append(tau - np.einsum("nij,nj->ni", inertia, qdd[i : i + CHUNK]))
+            velocity.append(tau - np.einsum("nij,nj->ni", inertia, qdd[part]))
         empty = np.zeros((0, self.robot.n))
         return (np.concatenate(total), np.concatenate(velocity)) if total else (empty, empty)
 
