@@ -31,6 +31,8 @@ SWEEP_MASSES = np.geomspace(10.0, 1e5, 13)
 #: estimate failed and every motion went through ``solve_ivp``, 2.8 times the CPU time of the sweep
 #: for the same misses (to 1e-11 m) and rotations (to 1e-10 rad, the largest now on a finer grid).
 REACTION_RATE = 100.0
+#: Rows integrated per row kept by :func:`floating_rows`.
+ROWS_OVERSAMPLING = 4
 
 JointMotion = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
@@ -71,10 +73,16 @@ def floating_rows(floating, motion: JointMotion, duration: float, rate: float = 
     """A joint motion with the satellite free: times [s] (N,), joint angles [rad] (N, 3), base poses (N, 7).
 
     The base pose is base_link's origin [m] and quaternion (qx, qy, qz, qw) in the inertial frame, as
-    :func:`inertial_miss` integrates it, at ``rate`` rows per second.
+    :func:`inertial_miss` integrates it, at ``rate`` rows per second: integrated on
+    :data:`ROWS_OVERSAMPLING` times as many rows, where the Magnus quadrature vouches for the
+    attitude (at the 30 frames a second of the 3-D scene it fell back to ``solve_ivp``: 0.66 s of
+    CPU against 0.02 s), every such row kept.
     """
-    t, q, rows = _reaction(floating, motion, duration, rate)
-    return t, q, rows[:, :7]
+    steps = max(1, int(np.ceil(duration * rate)))
+    t = np.linspace(0.0, duration, steps * ROWS_OVERSAMPLING + 1)
+    q, qd = motion(t)
+    rows = BaseReaction(floating, motion).advance(t, q, qd)[::ROWS_OVERSAMPLING]
+    return t[::ROWS_OVERSAMPLING], q[::ROWS_OVERSAMPLING], rows[:, :7]
 
 
 def _reaction(floating, motion: JointMotion, duration: float, rate: float):
