@@ -8,18 +8,18 @@ placed by the free-flyer kinematics. Then the same file goes through ``torques``
 
 from __future__ import annotations
 
-import itertools
 import json
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from scipy.interpolate import CubicSpline
 
 from spacearm_pin.cli import main
 from spacearm_pin.model.floating import load_floating_robot
 from spacearm_pin.model.floating_state import full_configuration
 from spacearm_pin.model.robots import find_robot_urdf
+
+from .reflight import reflown_poses, rotation_angles
 
 SATELLITE = ("--base-mass", "200", "--base-inertia", "20,20,20", "--base-com", "0,0,-0.5")
 GOAL = np.array([0.5, 0.1, 0.5])
@@ -34,19 +34,9 @@ def run(capsys, *argv):
 
 
 def reflown(robot, t, q, substeps=2):
-    """The largest rotation [rad] and the final base pose (7,), from the joint rows alone."""
-    spline = CubicSpline(t, q, axis=0)
-    rate = spline.derivative()
-    pose, largest = pin.SE3.Identity(), 0.0
-    grid = np.linspace(t[0], t[-1], substeps * (len(t) - 1) + 1)
-    for a, b in itertools.pairwise(grid):
-        mid = 0.5 * (a + b)
-        ag = pin.computeCentroidalMap(
-            robot.model, robot.data, full_configuration(robot, spline(mid), pin.SE3ToXYZQUAT(pose))
-        )
-        pose = pose * pin.exp6(pin.Motion(-np.linalg.solve(ag[:, :6], ag[:, 6:] @ rate(mid)) * (b - a)))
-        largest = max(largest, float(np.linalg.norm(pin.log3(pose.rotation))))
-    return largest, pin.SE3ToXYZQUAT(pose)
+    """The largest rotation [rad] over the rows and the final base pose (7,), from the joint rows alone."""
+    poses = reflown_poses(robot, t, q, substeps)
+    return float(np.max(rotation_angles(poses))), pin.SE3ToXYZQUAT(poses[-1])
 
 
 def test_panda_reactionless_through_plan_torques_and_view(capsys, tmp_path):

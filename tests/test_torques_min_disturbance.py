@@ -10,13 +10,11 @@ base twist; the accelerations are compared with finite differences of the writte
 
 from __future__ import annotations
 
-import itertools
 import json
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
 from spacearm_pin.cli import main
@@ -24,6 +22,8 @@ from spacearm_pin.model.floating import load_floating_robot
 from spacearm_pin.model.floating_state import full_configuration
 from spacearm_pin.model.limits import CAPTURE_TOLERANCE
 from spacearm_pin.model.robots import find_robot_urdf
+
+from .reflight import reflown_poses, rotation_angles
 
 #: The issue's bound on the satellite's attitude over a reactionless motion [rad].
 ATTITUDE_BOUND = 1e-6
@@ -48,18 +48,7 @@ def run(capsys, *argv):
 
 def reflown(robot, t, q, substeps=2):
     """The satellite's rotation [rad] from its start at every row, from the joint rows alone, shape (N,)."""
-    spline = CubicSpline(t, q, axis=0)
-    rate = spline.derivative()
-    pose, angles = pin.SE3.Identity(), [0.0]
-    for a, b in itertools.pairwise(t):
-        for c, d in itertools.pairwise(np.linspace(a, b, substeps + 1)):
-            mid = 0.5 * (c + d)
-            ag = pin.computeCentroidalMap(
-                robot.model, robot.data, full_configuration(robot, spline(mid), pin.SE3ToXYZQUAT(pose))
-            )
-            pose = pose * pin.exp6(pin.Motion(-np.linalg.solve(ag[:, :6], ag[:, 6:] @ rate(mid)) * (d - c)))
-        angles.append(float(np.linalg.norm(pin.log3(pose.rotation))))
-    return np.array(angles)
+    return rotation_angles(reflown_poses(robot, t, q, substeps))
 
 
 def columns(table, prefix, n):
