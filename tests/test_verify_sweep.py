@@ -30,6 +30,9 @@ def _unique_robots() -> list[str]:
 
 
 ROBOTS = _unique_robots()
+#: The robots whose check takes longest (tiago_dual 101 DOF 25 s, tiago 9 s, g1 with hands 8 s on 2
+#: cores): in ``pytest -m slow``, the suite's default run checks the others.
+SLOWEST = ("tiago_dual", "tiago", "g1_29dof_with_hand_rev_1_0")
 
 
 def rnea_model(robot) -> DynamicsModel:
@@ -57,7 +60,9 @@ def _why(report) -> str:
     )
 
 
-@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize(
+    "name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOWEST else n for n in ROBOTS]
+)
 def test_correct_models_pass_on_every_robot(name):
     path = robot_urdfs()[name]
     try:
