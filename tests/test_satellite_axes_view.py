@@ -23,7 +23,7 @@ from spacearm_pin.model.floating import load_floating_robot
 from spacearm_pin.viewer import scene
 from spacearm_pin.viewer.scene import Motion
 
-from .test_viewer import PIXEL_TOL, needs_chromium
+from .test_viewer import PIXEL_TOL, needs_chromium, write_floating_profile
 
 #: The body axes' node and the toggled one, as meshcat names them.
 BODY = "/meshcat/motion/satellite_axes/body"
@@ -143,13 +143,7 @@ def test_a_floating_motion_with_a_contact_colours_both_bodies(robots, recorded):
 def floating_profile(tmp_path_factory):
     """A ``torques --base floating`` profile of the arm: the satellite turns by degrees."""
     folder = tmp_path_factory.mktemp("satellite")
-    waypoints, profile = folder / "w.csv", folder / "p.csv"
-    waypoints.write_text("t,x,y,z\n0,2.5,0.0,0.3\n6,2.0,0.8,0.6\n")
-    proc = subprocess.run(
-        [sys.executable, "-m", "spacearm_pin", "torques", str(waypoints), "--base", "floating", "--rate", "10",
-         "--out", str(profile)], capture_output=True, text=True,
-    )  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
+    profile = write_floating_profile(folder)
     html = folder / "view.html"
     proc = subprocess.run(
         [sys.executable, "-m", "spacearm_pin", "view", str(profile), "--html", str(html)],

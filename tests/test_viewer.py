@@ -306,19 +306,25 @@ def test_a_plan_of_another_robot_is_refused(tmp_path):
     assert not (tmp_path / "v.html").exists()
 
 
-@needs_chromium
-def test_floating_base_profile_moves_the_satellite(tmp_path):
-    """The same joint angles drawn with the base fixed and with the base where the profile says it is."""
-    from spacearm_pin.model.floating import load_floating_robot
-    from spacearm_pin.viewer.scene import read_motion_csv
-
-    waypoints, profile = tmp_path / "w.csv", tmp_path / "p.csv"
+def write_floating_profile(folder: Path) -> Path:
+    """``torques --base floating`` of the arm over 6 s at 10 Hz (the satellite turns by degrees): the CSV."""
+    waypoints, profile = folder / "w.csv", folder / "p.csv"
     waypoints.write_text("t,x,y,z\n0,2.5,0.0,0.3\n6,2.0,0.8,0.6\n")
     proc = subprocess.run(
         [sys.executable, "-m", "spacearm_pin", "torques", str(waypoints), "--base", "floating", "--rate", "10",
          "--out", str(profile)], capture_output=True, text=True,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
+    return profile
+
+
+@needs_chromium
+def test_floating_base_profile_moves_the_satellite(tmp_path):
+    """The same joint angles drawn with the base fixed and with the base where the profile says it is."""
+    from spacearm_pin.model.floating import load_floating_robot
+    from spacearm_pin.viewer.scene import read_motion_csv
+
+    profile = write_floating_profile(tmp_path)
     motion = read_motion_csv(profile)
     assert motion.base_pose is not None and np.linalg.norm(motion.base_pose[-1, :3]) > 1e-3
     arm, floating = load_robot(), load_floating_robot()
