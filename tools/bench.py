@@ -173,9 +173,26 @@ def rhs(t, y):
 sol = solve_ivp(rhs, (0.0, 5.0), np.zeros(6), t_eval=np.arange(51) * 0.1, rtol=1e-9, atol=1e-11)
 """
 
-#: Issue targets: ``spacearm torques`` against a whole process running the bare RNEA loop, and
-#: ``simulate`` against a whole process of bare ``solve_ivp``; peak memory [MB] of a 1-hour profile.
-TORQUES_TARGET, SIMULATE_TARGET, STREAM_RSS_TARGET_MB = 1.5, 1.2, 300.0
+#: Issue targets: ``spacearm torques`` against a whole process running the bare RNEA loop (issue 21),
+#: ``simulate`` against a whole process of bare ``solve_ivp``; peak memory [MB] of a 1-hour profile;
+#: ``torques --base floating`` against the fixed base, wall time (issue 21).
+TORQUES_TARGET, SIMULATE_TARGET, STREAM_RSS_TARGET_MB, FLOATING_TORQUES_TARGET = 1.0, 1.2, 300.0, 2.0
+
+#: The least a process writing the fixed-base profile's table must do: import numpy and Pinocchio,
+#: the batched RNEA over the states, the table of 18 columns in the same exact format (orjson's
+#: shortest round-trip numbers, one process), the file. A reference point for ``torques``.
+FLOOR_SCRIPT = """
+import sys, numpy as np, pinocchio as pin, orjson
+model = pin.buildModelFromUrdf(sys.argv[1]); data = model.createData()
+n = int(sys.argv[2]); gen = np.random.default_rng(0)
+q, v, a = (gen.uniform(-1, 1, size=(n, 3)) for _ in range(3))
+tau = np.empty((3, n))
+pin.rneaInParallel(2, pin.ModelPool(model, 2), q.T.copy(), v.T.copy(), a.T.copy(), tau)
+table = np.column_stack([np.arange(n) * 1e-3, q, v, a, tau.T, gen.uniform(-1, 1, size=(n, 5))])
+text = orjson.dumps(table, option=orjson.OPT_SERIALIZE_NUMPY).replace(b"],[", b"\\n")
+with open(sys.argv[3], "wb") as out:
+    out.write(memoryview(text)[2:-2])
+"""
 #: Waypoints of the other robots' benchmark (Cartesian: the IK is part of the cost).
 ROBOT_WAYPOINTS = "t,x,y,z\n0,0.4,0.1,0.4\n20,0.3,-0.3,0.5\n40,0.5,0.2,0.25\n60,0.35,0.0,0.6\n"
 
@@ -238,12 +255,18 @@ def bench_torques(repeat: int) -> list[str]:
     argv = ["torques", str(waypoints), "--out", str(folder / "p.csv"), "--rate", "1000"]
     t = best(lambda: process_seconds(argv), repeat)
     floating = best(lambda: process_seconds([*argv, "--base", "floating"]), repeat)
+    floor = best(
+        lambda: script_seconds(FLOOR_SCRIPT, str(default_urdf_path()), str(samples), str(folder / "f.csv")), repeat
+    )
     lines = [
         f"torques, 60 s, 4 waypoints, 1 kHz ({samples} rows): whole process {t:.3f} s = {t / bare:.2f}x a whole "
         f"process running the bare RNEA loop over as many states ({bare:.3f} s; target {TORQUES_TARGET}x); "
         f"{t / loop:.2f}x the loop alone ({loop:.3f} s)",
+        f"a process that only imports, runs the batched RNEA and writes a table of that shape in the same format "
+        f"(one process): {floor:.3f} s = {floor / bare:.2f}x the bare process",
         f"the same with --base floating (the satellite's reaction, the reduced torques): {floating:.3f} s = "
-        f"{floating / t:.2f}x the fixed base, {floating / bare:.2f}x the bare process",
+        f"{floating / t:.2f}x the fixed base (target {FLOATING_TORQUES_TARGET:g}x), {floating / bare:.2f}x the bare "
+        "process",
     ]
     cpu_fixed = min(_wall_and_cpu(argv)[1] for _ in range(repeat))
     cpu_floating = min(_wall_and_cpu([*argv, "--base", "floating"])[1] for _ in range(repeat))
@@ -342,7 +365,7 @@ for i in range(n):
 
 #: Issue targets of the floating base: ``simulate`` against bare ``solve_ivp`` on the free-flyer ABA,
 #: ``verify --base floating`` against a bare loop of full-system RNEA.
-FLOATING_SIMULATE_TARGET, FLOATING_VERIFY_TARGET = 1.3, 3.0
+FLOATING_SIMULATE_TARGET, FLOATING_VERIFY_TARGET = 1.3, 2.0
 
 
 def bench_floating(repeat: int, samples: int = 100_000) -> list[str]:

@@ -60,7 +60,7 @@ def _parse(spec, options: dict[str, Any]) -> argparse.Namespace:
     from . import build_parser
 
     try:
-        return build_parser().parse_args([spec.command, *_argv(spec.command, options)])
+        return build_parser(spec.command).parse_args([spec.command, *_argv(spec.command, options)])
     except UsageError as exc:
         raise UsageError(f"{spec.path}: options: {exc}") from None
     except SystemExit:  # help = true (or "he", argparse's abbreviation) printed the help and exits 0

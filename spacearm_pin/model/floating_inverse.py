@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .batch_crba import BatchCrba
 from .floating import BASE_NV, FloatingRobot
 from .floating_dynamics import spatial_inertia_inverse
 from .floating_state import full_configuration
@@ -90,6 +91,9 @@ class ReducedInverseDynamics:
         #: The last chunks' CRBA blocks by configuration (the torques and the base's reaction of one
         #: block of rows ask for the same states): at most :data:`CACHED_CHUNKS`.
         self._cache: dict[bytes, tuple[np.ndarray, ...]] = {}
+        #: The CRBA over a chunk of states at once (one-DOF revolute and prismatic joints), else ``None``:
+        #: Pinocchio's ``crba`` state by state.
+        self._batch = BatchCrba(robot.model) if BatchCrba.supports(robot.model) else None
 
     def solve(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> ReducedDynamics:
         """Torques, base twists and base accelerations for N states.
@@ -174,13 +178,16 @@ class ReducedInverseDynamics:
         return self._blocks_from(*self._crba_matrices(q))
 
     def _crba_matrices(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        """The CRBA loop, one Pinocchio call per state (it holds the GIL).
+        """The CRBA of every state: batched (:class:`~.batch_crba.BatchCrba`), else one Pinocchio call per state.
 
         Returns:
-            Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), and with
-            :attr:`exact` the composite's masses (N,), ``[c]x`` (N, 3, 3) and ``I_C`` (N, 3, 3).
+            Full configurations (N, nq), CRBA matrices (N, nv, nv; at least the upper triangles),
+            and with :attr:`exact` the composite's masses (N,), ``[c]x`` (N, 3, 3) and ``I_C`` (N, 3, 3).
         """
         q_full = full_configuration(self.robot, q)
+        if self._batch is not None:
+            mass, composite = self._batch(q_full, composite=self.exact)
+            return (q_full, mass) if composite is None else (q_full, mass, *composite)
         model, data, crba = self.robot.model, self._data, pin.crba
         mass = np.empty((len(q_full), model.nv, model.nv))
         if self.exact:  # the composite Pinocchio keeps (mass, CoM, I_C): slower, no cancellation

@@ -1,0 +1,106 @@
+"""The batched CRBA of a free-floating tree against Pinocchio's ``crba``, state by state.
+
+Pinocchio is the reference: every state's joint-space inertia matrix (its upper triangle,
+mirrored) and the system's composite (``data.Ycrb[1]``: mass, centre of mass, rotational inertia
+about it). Robots with revolute joints about rotated axes (the arm), trees with prismatic joints
+(Panda's fingers), unbounded joints stored as (cos, sin) (kinova), a prismatic torso (tiago).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from spacearm_pin.model.batch_crba import BatchCrba
+from spacearm_pin.model.floating import load_floating_robot
+from spacearm_pin.model.floating_inverse import ReducedInverseDynamics
+from spacearm_pin.model.robots import find_robot_urdf
+
+#: Agreement with Pinocchio, relative to the largest entry of each state's matrix.
+MATRIX_RTOL = 1e-13
+SEED = 20261220
+
+
+def _random_configurations(model: pin.Model, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Configurations (count, nq): the identity base pose, every joint at a seeded angle in [-3, 3]."""
+    out = np.tile(pin.neutral(model), (count, 1))
+    for j in range(2, model.njoints):
+        joint = model.joints[j]
+        value = rng.uniform(-3.0, 3.0, size=count)
+        if joint.nq == 2:
+            out[:, joint.idx_q], out[:, joint.idx_q + 1] = np.cos(value), np.sin(value)
+        else:
+            out[:, joint.idx_q] = value
+    return out
+
+
+def _floating(name: str | None):
+    return load_floating_robot(None if name is None else find_robot_urdf(name), with_visuals=False)
+
+
+@pytest.mark.parametrize("name", [None, "ur5", "panda", "kinova", "tiago_no_hand"])
+def test_batched_crba_equals_pinocchio_state_by_state(name):
+    robot = _floating(name)
+    model, data = robot.model, robot.model.createData()
+    assert BatchCrba.supports(model)
+    rng = np.random.default_rng(SEED)
+    q_full = _random_configurations(model, 40, rng)
+    mass, composite = BatchCrba(model)(q_full, composite=True)
+    assert composite is not None
+    masses, skew, inertias = composite
+    for s, q in enumerate(q_full):
+        reference = pin.crba(model, data, q)
+        reference = np.triu(reference) + np.triu(reference, 1).T
+        worst = np.max(np.abs(mass[s] - reference))
+        assert worst <= MATRIX_RTOL * np.max(np.abs(reference)), (name, SEED, s, q.tolist(), worst)
+        system = data.Ycrb[1]
+        assert masses[s] == pytest.approx(system.mass, rel=1e-14)
+        np.testing.assert_allclose(
+            skew[s], pin.skew(system.lever), rtol=0, atol=1e-13 * max(1.0, np.abs(system.lever).max())
+        )
+        np.testing.assert_allclose(inertias[s], system.inertia, rtol=0, atol=1e-13 * np.abs(system.inertia).max())
+
+
+def test_the_base_pose_is_ignored():
+    robot = _floating(None)
+    q_full = _random_configurations(robot.model, 5, np.random.default_rng(SEED))
+    moved = q_full.copy()
+    moved[:, :3] = [1.0, -2.0, 3.0]
+    moved[:, 3:7] = [0.5, 0.5, 0.5, 0.5]
+    batch = BatchCrba(robot.model)
+    np.testing.assert_array_equal(batch(q_full)[0], batch(moved)[0])
+
+
+def test_other_joints_are_not_supported():
+    fixed = pin.buildModelFromUrdf(str(find_robot_urdf("ur5")))  # no free flyer
+    assert not BatchCrba.supports(fixed)
+    model = pin.Model()
+    root = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+    model.appendBodyToJoint(root, pin.Inertia.Random(), pin.SE3.Identity())
+    ball = model.addJoint(root, pin.JointModelSpherical(), pin.SE3.Random(), "ball")
+    model.appendBodyToJoint(ball, pin.Inertia.Random(), pin.SE3.Identity())
+    assert not BatchCrba.supports(model)
+    with pytest.raises(ValueError):
+        BatchCrba(model)
+
+
+@pytest.mark.parametrize("name", [None, "panda"])
+def test_reduced_dynamics_through_the_batch_equal_pinocchio_state_by_state(name):
+    """The reduced torques and base motion with the batched CRBA against the state-by-state loop."""
+    robot = _floating(name)
+    rng = np.random.default_rng(SEED)
+    n = robot.n
+    q, qd, qdd = rng.uniform(-2, 2, (300, n)), rng.normal(size=(300, n)), rng.normal(size=(300, n))
+    batched = ReducedInverseDynamics(robot)
+    looped = ReducedInverseDynamics(robot)
+    looped._batch = None  # Pinocchio's crba state by state
+    assert batched._batch is not None
+    fast, slow = batched.solve(q, qd, qdd), looped.solve(q, qd, qdd)
+    for got, want in (
+        (fast.tau, slow.tau),
+        (fast.base_twist, slow.base_twist),
+        (fast.base_acceleration, slow.base_acceleration),
+    ):
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * np.abs(want).max())
+    np.testing.assert_allclose(batched.generalized_inertias(q), looped.generalized_inertias(q), rtol=1e-12, atol=1e-12)
