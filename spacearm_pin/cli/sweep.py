@@ -197,17 +197,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if out.suffix != ".parquet":
         raise UsageError(f"--out {args.out!r}: expected a .parquet file (its .csv twin is written beside it)")
     csv = out.with_suffix(".csv")
-    for path in (out, csv):  # a FIFO or a device: the table, its twin and the parts folder need real files
-        if path.exists() and not path.is_file():
-            raise UsageError(f"--out {args.out!r}: {path} is not a regular file; expected a .parquet file name "
-                             "(a sweep writes its .csv twin and a parts folder beside it)")  # fmt: skip
-    for path, named in ((out, args.out is not None), (csv, False)):  # the default --out and the twin: not named
-        if not named and path.is_file() and not _is_sweep_table(path):
-            raise UsageError(
-                f"{path} exists and is not a sweep's results (a sweep replaces only its own table and CSV twin); "
-                "move it away, or give --out a .parquet name whose .csv twin is free"
-            )
-    worst_urdf = out.with_suffix(".worst.urdf") if any(p.link for p in spec.parameters) else None
+    from ..sweep.worst import worst_urdf_path
+
+    worst_urdf = worst_urdf_path(out) if any(p.link for p in spec.parameters) else None
+    _check_derived_outputs(args, out, csv, worst_urdf)
     inputs = [spec.path, urdf, job_options.get("waypoints")]
     check_outputs({"--out": str(out), "--out (CSV)": str(csv), "--plot": args.plot,
                    "--out (worst URDF)": None if worst_urdf is None else str(worst_urdf)}, inputs=inputs)  # fmt: skip
@@ -217,12 +210,22 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     done = store.open(args.resume)
     progress.configure(not args.json, "spacearm sweep")
     executor = _executor(args, len(samples) - len(done))
-    progress.stage(f"{len(samples) - len(done)} of {len(samples)} samples on {executor.description}")
+    from ..sweep.first_samples import EverySampleFailsError
+
     try:
+        if args.scheduler is None:  # before the local workers start
+            _first_samples(job, samples, store, done, spec.path)
+        progress.stage(f"{len(samples) - len(done)} of {len(samples)} samples on {executor.description}")
         with executor:
             from ..sweep.run import run_sweep
 
+            if args.scheduler is not None:  # once the scheduler answered (a wrong address: said at once)
+                _first_samples(job, samples, store, done, spec.path)
             run_sweep(job, samples, store, done, executor, spec.chunk)
+    except EverySampleFailsError:
+        if not args.resume:
+            store.remove()  # the parts folder just made (its description only): nothing is left
+        raise
     except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the finished chunks stay, for --resume
         from ..interrupts import forget_interrupts, interrupt_signal, signal_name
 
@@ -266,11 +269,11 @@ def _finish(args, spec, options, job, table, urdf_text: str, out: Path, csv: Pat
     summary = summarize(table, job.parameter_columns, job.output_columns, rerun)
     if worst_urdf is not None and "worst" in summary:
         from ..atomic import write_text_atomic
-        from ..sweep.links import with_link_parameters
+        from ..sweep.worst import worst_urdf_text
 
         changes = [(p.link, p.name.rpartition(".")[2], _value(p, summary["worst"]["parameters"]))
                    for p in spec.parameters if p.link is not None]  # fmt: skip
-        write_text_atomic(worst_urdf, with_link_parameters(urdf_text, changes))
+        write_text_atomic(worst_urdf, worst_urdf_text(urdf_text, changes, out))
     if args.plot:
         plot_sweep(table, job.parameter_columns, job.output_columns, args.plot)
     from ..atomic import at_once
@@ -278,6 +281,52 @@ def _finish(args, spec, options, job, table, urdf_text: str, out: Path, csv: Pat
     with at_once():  # the table last: a failure before it leaves the parts, which --resume joins
         write_results(table, out, csv)
     return {"command": spec.command, "results": str(out), "csv": str(csv), **summary}
+
+
+def _first_samples(job, samples: list, store, done: set[int], spec_path: Path) -> None:
+    """Sample 0 (and its probe) in this process, written as parts (:mod:`~spacearm_pin.sweep.first_samples`).
+
+    Raises:
+        EverySampleFailsError: the spec's options fail every sample alike.
+    """
+    from .. import progress
+    from ..sweep.first_samples import run_first_samples
+
+    if 0 not in done:
+        progress.stage("sample 0 in this process, to check the options before the workers get the rest")
+    for row in run_first_samples(job, samples, done, spec_path):
+        store.write([row])
+        done.add(row["sample"])
+
+
+def _check_derived_outputs(args: argparse.Namespace, out: Path, csv: Path, worst_urdf: Path | None) -> None:
+    """Refuse, before any work, to replace a file the sweep did not write at a name it derives.
+
+    The CSV twin, the default ``--out`` and the worst sample's URDF are not named on the command
+    line: an existing file there is replaced only when it is a sweep's (a sweep's table; a
+    worst-sample URDF with its mark), never a file of the user's.
+
+    Raises:
+        UsageError: naming the file and how to go on.
+    """
+    from ..sweep.worst import is_worst_urdf
+
+    for path in (out, csv, worst_urdf):  # a FIFO or a device: the sweep's outputs and its parts folder need files
+        if path is not None and path.exists() and not path.is_file():
+            raise UsageError(f"--out {args.out!r}: {path} is not a regular file; expected a .parquet file name "
+                             "(a sweep writes its .csv twin, a parts folder and, with link parameters, its "
+                             ".worst.urdf beside it)")  # fmt: skip
+    for path, named in ((out, args.out is not None), (csv, False)):  # the default --out and the twin: not named
+        if not named and path.is_file() and not _is_sweep_table(path):
+            raise UsageError(
+                f"{path} exists and is not a sweep's results (a sweep replaces only its own table and CSV twin); "
+                "move it away, or give --out a .parquet name whose .csv twin is free"
+            )
+    if worst_urdf is not None and worst_urdf.is_file() and not is_worst_urdf(worst_urdf):
+        raise UsageError(
+            f"{worst_urdf} exists and is not a sweep's worst-sample URDF (a sweep replaces only the one it wrote, "
+            "marked on its second line); move it away, or give --out another .parquet name"
+        )
 
 
 def _is_sweep_table(path: Path) -> bool:

@@ -108,12 +108,17 @@ def run_chunk(job: SweepJob, chunk: list[tuple[int, dict[str, float]]]) -> list[
 
 def run_sample(job: SweepJob, index: int, sample: dict[str, float]) -> dict[str, Any]:
     """One row: the sample's parameters, its outputs (``None`` where none, as after an error), error, warning."""
+    return sample_row(job, index, sample)[0]
+
+
+def sample_row(job: SweepJob, index: int, sample: dict[str, float]) -> tuple[dict[str, Any], Exception | None]:
+    """:func:`run_sample`'s row, and the exception its ``error`` tells (``None``: no error)."""
     from ..finite import quiet_floating_point
     from ..text import one_line
     from .runners import RUNNERS
 
     row: dict[str, Any] = {"sample": index, **sample}
-    error = None
+    error, failure = None, None
     with warnings.catch_warnings(record=True) as caught, tempfile.TemporaryDirectory(prefix="spacearm-sweep-") as tmp:
         warnings.simplefilter("always")
         try:
@@ -122,7 +127,7 @@ def run_sample(job: SweepJob, index: int, sample: dict[str, float]) -> dict[str,
         except (KeyboardInterrupt, SystemExit, MemoryError):
             raise
         except Exception as exc:  # a refused input or a failed computation: the row says which
-            error = f"{type(exc).__name__}: {one_line(str(exc))}"
+            error, failure = f"{type(exc).__name__}: {one_line(str(exc))}", exc
             values = {}
     for column in job.output_columns:  # none (Parquet null, CSV empty, JSON null) where there is no value
         value = values.get(column)
@@ -130,7 +135,7 @@ def run_sample(job: SweepJob, index: int, sample: dict[str, float]) -> dict[str,
     row["error"] = error
     messages = list(dict.fromkeys(one_line(str(w.message)) for w in caught))
     row["warning"] = "; ".join(messages) if messages else None
-    return row
+    return row, failure
 
 
 class _Sample:
