@@ -215,13 +215,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         if args.scheduler is None:  # before the local workers start
             _first_samples(job, samples, store, done, spec.path)
-        progress.stage(f"{len(samples) - len(done)} of {len(samples)} samples on {executor.description}")
-        with executor:
-            from ..sweep.run import run_sweep
+        if args.scheduler is not None or len(done) < len(samples):  # no local workers for nothing
+            progress.stage(f"{len(samples) - len(done)} of {len(samples)} samples on {executor.description}")
+            with executor:
+                from ..sweep.run import run_sweep
 
-            if args.scheduler is not None:  # once the scheduler answered (a wrong address: said at once)
-                _first_samples(job, samples, store, done, spec.path)
-            run_sweep(job, samples, store, done, executor, spec.chunk)
+                if args.scheduler is not None:  # once the scheduler answered (a wrong address: said at once)
+                    _first_samples(job, samples, store, done, spec.path)
+                run_sweep(job, samples, store, done, executor, spec.chunk)
     except EverySampleFailsError:
         if not args.resume:
             store.remove()  # the parts folder just made (its description only): nothing is left
