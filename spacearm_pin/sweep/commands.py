@@ -112,7 +112,7 @@ def run_sample(job: SweepJob, index: int, sample: dict[str, float]) -> dict[str,
 
 
 def sample_row(job: SweepJob, index: int, sample: dict[str, float]) -> tuple[dict[str, Any], Exception | None]:
-    """:func:`run_sample`'s row, and the exception its ``error`` tells (``None``: no error)."""
+    """:func:`run_sample`'s row, and the exception behind its ``error`` (``None``: no error)."""
     from ..finite import quiet_floating_point
     from ..text import one_line
     from .runners import RUNNERS
