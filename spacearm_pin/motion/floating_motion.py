@@ -449,8 +449,36 @@ class BaseReaction:
                 quats = found[0][1:] if len(before_t) else found[0]
                 self.quat, self.t = quats[-1].copy(), float(t[-1])
                 return quats
+            at_nodes = self._attitudes_at_nodes(t)
+            if at_nodes is not None:
+                return at_nodes
             self.ivp_blocks += 1
         return self._attitudes_ivp(t)
+
+    def _attitudes_at_nodes(self, t: np.ndarray) -> np.ndarray | None:
+        """:meth:`_attitudes` by Magnus steps with the rate at their Gauss nodes (:mod:`.magnus_nodes`), or None.
+
+        The steps are split at the joint motion's ``breaks`` (times [s] where its derivatives jump)
+        when it has them; ``None`` when the estimate exceeds :data:`MAGNUS_TOLERANCE`.
+        """
+        from .magnus_nodes import node_magnus_attitudes
+
+        t = np.asarray(t, dtype=float)
+        grid = t if self.t is None else np.concatenate([[self.t], t])
+        if len(grid) < 2 or not np.all(np.diff(grid) > 0):
+            return None
+
+        def rate(times: np.ndarray) -> np.ndarray:
+            q, qd = self.joint_motion(times)
+            return self.dynamics.base_motion(q, qd)[0][:, 3:]
+
+        breaks = getattr(self.joint_motion, "breaks", None)
+        found = node_magnus_attitudes(grid, rate, self.quat, breaks, MAGNUS_TOLERANCE, MAGNUS_MAX_STEP)
+        if found is None:
+            return None
+        quats = found[0] if self.t is None else found[0][1:]
+        self.quat, self.t = quats[-1].copy(), float(t[-1])
+        return quats
 
     def _attitudes_ivp(self, t: np.ndarray) -> np.ndarray:
         """:meth:`_attitudes` by ``solve_ivp`` (RK45, :data:`ATTITUDE_RTOL`) on the rate ``f(q(t), qd(t))``."""

@@ -92,14 +92,24 @@ def _reaction(floating, motion: JointMotion, duration: float, rate: float):
     return t, q, BaseReaction(floating, motion).advance(t, q, qd)
 
 
-def _knot_motion(t_knots: np.ndarray, q_knots: np.ndarray) -> JointMotion:
-    evaluate = waypoint_evaluator(t_knots, q_knots)  # once: the attitude integration asks for many times
+class _KnotMotion:
+    """The joint spline through a plan's knots, ``f(t) -> (q, qd)``; ``breaks``: the knot times [s].
 
-    def motion(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        traj = evaluate(np.clip(t, t_knots[0], t_knots[-1]))
+    The satellite's attitude integration splits its steps at the breaks, where the spline's
+    third derivative jumps (:meth:`~spacearm_pin.motion.floating_motion.BaseReaction._attitudes_at_nodes`).
+    """
+
+    def __init__(self, t_knots: np.ndarray, q_knots: np.ndarray):
+        self.breaks = np.asarray(t_knots, dtype=float)
+        self._evaluate = waypoint_evaluator(t_knots, q_knots)  # once: the attitude integration asks for many times
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        traj = self._evaluate(np.clip(t, self.breaks[0], self.breaks[-1]))
         return traj.q, traj.qd
 
-    return motion
+
+def _knot_motion(t_knots: np.ndarray, q_knots: np.ndarray) -> JointMotion:
+    return _KnotMotion(t_knots, q_knots)
 
 
 def paper_motions(robot, inverse_target: np.ndarray, inverse_duration: float, start, goal) -> dict[str, Any]:
@@ -171,8 +181,10 @@ def default_satellite_misses(motions: dict[str, Any], keep: dict[str, list] | No
     return {
         "satellite": default.satellite.to_dict(),
         "default": {
-            name: {**inertial_miss(default, m, d, g, None if keep is None else keep.setdefault(name, [])),
-                   "fixed_base_miss_m": fixed}
+            name: {
+                **inertial_miss(default, m, d, g, None if keep is None else keep.setdefault(name, [])),
+                "fixed_base_miss_m": fixed,
+            }
             for name, (m, d, g, fixed) in motions.items()
         },
     }
