@@ -82,8 +82,6 @@ def test_tokenize_refuses_unknown_commands():
         tokenize(r"\partial T", "x.tex", 3)
 
 
-
-
 THREE = r"$$\tau_1 = {a}$$ $$\tau_2 = {b}$$ $$\tau_3 = {c}$$"
 
 
@@ -138,3 +136,38 @@ def test_the_default_scalar_inertia_reading_is_the_readmes(tmp_path):
     path.write_text(THREE.replace("{a}", r"I_1 \ddot\theta_1").replace("{b}", r"I_2").replace("{c}", r"I_3 + l_{3c}"))
     model = latex_model(str(path), load_robot(with_visuals=False))
     assert [str(e) for e in model.sympy_tau] == ["I1zz*qdd1", "I2yy", "I3yy + l3c"]
+
+
+def test_a_sum_is_cut_into_its_terms_outside_groups_and_after_operands_only():
+    from spacearm_pin.verify.latex_model import top_level_terms
+
+    assert top_level_terms(r"a + b c - \frac{d - e}{f}") == ["a ", r"+ b c ", r"- \frac{d - e}{f}"]
+    assert top_level_terms(r"-a \cdot -b + x^-1 - (c + d)") == [r"-a \cdot -b ", "+ x^-1 ", "- (c + d)"]
+    assert top_level_terms("x_{-1}") == ["x_{-1}"]
+    for text in (r"a + b c - \frac{d - e}{f}", r"-a \cdot -b + x^-1 - (c + d)", "x_{-1}"):
+        assert "".join(top_level_terms(text)) == text
+
+
+@pytest.mark.parametrize(
+    "text",
+    [  # every one but the third is read term by term (|x - y| is cut open: the whole is parsed)
+        r"m_{3} l_{2} s_{3} \dot{\theta}_{2}^{2} - 2 m_{3} l_{2} s_{3} \dot{\theta}_{2} \dot{\theta}_{3} + I_{2zz}",
+        r"\sin \theta_{1} - \cos(\theta_{2} - \theta_{3}) + \frac{a - b}{c + d} \cdot -e",
+        r"a^{-2} - |x - y| + \left(p - q\right)^{2} - \sqrt{u - v}",
+        r"-x + y",
+    ],
+)
+def test_the_sum_of_the_parsed_terms_is_the_whole_parsed(text):
+    """The term-by-term parse (a speed-up) against SymPy's parse of the whole right-hand side."""
+    import sympy as sp
+    from sympy.parsing.latex import parse_latex
+
+    from spacearm_pin.verify.latex_model import _parse_terms
+
+    tokens, _ = tokenize(text, "eq.tex", 1)  # as the model reader does: names in placeholders first
+    whole = parse_latex(tokens, backend="antlr")
+    by_terms = _parse_terms(tokens, parse_latex)
+    if "|" in text:
+        assert by_terms is None  # a term that does not parse alone: the whole text is parsed
+    else:
+        assert by_terms is not None and sp.simplify(by_terms - whole) == 0, (text, by_terms, whole)
