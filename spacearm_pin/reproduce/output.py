@@ -29,7 +29,7 @@ from .folder import (
     swap_into_place,
     work_folder_name,
 )
-from .run import NONZERO_POSE, SIM_TORQUES, Claim, model_claims, rounded, run_claims
+from .run import NONZERO_POSE, SIM_TORQUES, Claim, rounded, run_claims
 
 #: The report folder when neither --out nor --html is given.
 DEFAULT_OUT = "reproduction"
@@ -77,10 +77,9 @@ def reproduce(
             raise OutputError(html, f"is the --out folder or inside it ({quote(os.fspath(target))}), which is "
                               "replaced as a whole; write the page elsewhere")  # fmt: skip
     # what reads the URDF comes before anything is created: a URDF error leaves nothing
-    progress.stage("reading the arm's URDF and checking tables 1 and 2")
+    progress.stage("reading the arm's URDF")
     robot = load_robot(with_visuals=False)
-    claims: list[Claim] = []
-    model_claims(claims)
+    claims: list[Claim] = []  # the model's claims first (run_claims, while the parts run)
     work = work_folder_name(target) if target is not None else None
     try:
         if work is None:

@@ -71,7 +71,11 @@ def _run_one(index: int) -> tuple[int, Any]:
         return index, _Raised(exc)
 
 
-def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None = None) -> list[Any]:
+def run_tasks(
+    tasks: Sequence[tuple[str, Callable[[], Any]]],
+    jobs: int | None = None,
+    meanwhile: tuple[str, Callable[[], None]] | None = None,
+) -> list[Any]:
     """Run independent tasks, in parallel where ``jobs`` allows, and return their results in order.
 
     Args:
@@ -79,6 +83,8 @@ def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None =
             longest first: the workers take the tasks in this order.
         jobs: worker processes (default :func:`default_jobs`; never more than there are tasks);
             1 runs the tasks here, one after the other.
+        meanwhile: ``(what, function)`` run in this process while the workers run (before the
+            tasks with ``jobs`` 1): work of its own, otherwise this process would only wait.
 
     Returns:
         ``[function() for each task]``, in the order of ``tasks``.
@@ -91,6 +97,9 @@ def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None =
     results: list[Any] = []
     with progress.bar(total=len(tasks), desc="claims", unit="part") as advance:
         if jobs <= 1:
+            if meanwhile is not None:
+                progress.stage(meanwhile[0])
+                meanwhile[1]()
             for what, function in tasks:
                 progress.stage(what)
                 results.append(function())
@@ -107,7 +116,11 @@ def run_tasks(tasks: Sequence[tuple[str, Callable[[], Any]]], jobs: int | None =
             with signals_deferred():
                 pool = multiprocessing.get_context("fork").Pool(jobs, initializer=_worker_init)
             found: dict[int, Any] = {}
-            for index, result in pool.imap_unordered(_run_one, range(len(tasks))):  # as they end
+            results_in_order = pool.imap_unordered(_run_one, range(len(tasks)))  # the workers start on them
+            if meanwhile is not None:
+                progress.stage(f"{len(tasks)} parts in {jobs} processes; here: {meanwhile[0]}")
+                meanwhile[1]()
+            for index, result in results_in_order:  # as they end
                 if isinstance(result, _Raised):
                     raise result.rebuild()
                 found[index] = result

@@ -87,7 +87,10 @@ def rounded(x: Any) -> Any:
 
 
 def model_claims(claims: list[Claim]) -> None:
-    """Check table 1's totals and table 2's tensors (from the URDF alone: before any output is created)."""
+    """Check table 1's totals and table 2's tensors (from the URDF alone, read by yourdfpy).
+
+    :func:`run_claims` runs it here while the parts run in the workers: they come first in the report.
+    """
     params = read_urdf_params()
     claims.append(
         Claim(
@@ -208,8 +211,12 @@ def _sim_claims(claims: list[Claim], robot, folder: Path, kept: dict | None = No
             key = f"tau{k + 1}_{pose_name}"
             fig = f"fig{k + 2}_{pose_name}_pose.png"
             plot_joint_motion(
-                res.t, res.q, res.qd, folder / fig,
-                f"sec. 2.1.{k + 1}: tau{k + 1} = {torque:g} N m, q0 = {q0.tolist()}", joint_names=robot.joint_names,
+                res.t,
+                res.q,
+                res.qd,
+                folder / fig,
+                f"sec. 2.1.{k + 1}: tau{k + 1} = {torque:g} N m, q0 = {q0.tolist()}",
+                joint_names=robot.joint_names,
             )
             dq = res.q[-1] - res.q[0]
             series[key] = {
@@ -332,7 +339,12 @@ def _inverse_claim(claims: list[Claim], robot, folder: Path, motions: list[dict[
         tau_paper = paper_inverse_dynamics(params, traj.q, traj.qd, traj.qdd)
         fig = f"fig5_{kind}.png"
         plot_joint_motion(
-            t, traj.q, traj.qd, folder / fig, f"sec. 2.2 ({kind}): target {INVERSE_TARGET.tolist()} m", tau,
+            t,
+            traj.q,
+            traj.qd,
+            folder / fig,
+            f"sec. 2.2 ({kind}): target {INVERSE_TARGET.tolist()} m",
+            tau,
             joint_names=robot.joint_names,
         )
         figures.append(fig)
@@ -588,7 +600,7 @@ def _import_what_the_parts_share() -> None:
 def run_claims(
     work: Path, robot, claims: list[Claim], motions: list[dict[str, Any]], jobs: int | None = None
 ) -> dict[str, Any]:
-    """Check the claims after the model's (verification, simulations, sec. 2.2, planners, fixed base).
+    """Check every claim: the model's (tables 1 and 2) in this process while the parts run, then the rest.
 
     The parts are independent: they run in up to ``jobs`` processes
     (:func:`~spacearm_pin.reproduce.parallel.run_tasks`), each into lists of its own, merged here
@@ -635,7 +647,8 @@ def run_claims(
         ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
     ]
     _import_what_the_parts_share()  # once, before the workers fork, rather than once in each
-    sims, tracking, flight, eq7, inverse, *halves, dynamics, planners = run_tasks(tasks, jobs)
+    meanwhile = ("reading the URDF with yourdfpy and checking tables 1 and 2", lambda: model_claims(claims))
+    sims, tracking, flight, eq7, inverse, *halves, dynamics, planners = run_tasks(tasks, jobs, meanwhile)
     sweep, rotations = _sweep_merged(halves)
     (sim_runs, sim_motions), sim_found, sim_shown = sims
     sims = (sim_runs, sim_found, sim_shown)
