@@ -539,18 +539,27 @@ FIXED_BASE_SHOWN = "sec. 2.2 quintic"
 
 
 def _fixed_base_claim(
-    claims: list[Claim], folder: Path, shown: list[dict[str, Any]], found: dict[str, Any], tracking: dict[str, Any]
+    claims: list[Claim],
+    folder: Path,
+    shown: list[dict[str, Any]],
+    found: dict[str, Any],
+    tracking: dict[str, Any],
+    figures: list,
 ) -> dict[str, Any]:
+    """The fixed-base claim; its figure is appended to ``figures`` as ``(what, draw)``."""
     from ..model.floating import DEFAULT_SATELLITE_MASS
     from ..plots import plot_mass_sweep
 
     found["tracked_inertial"] = tracking["tracked_inertial"]
     sweep = found["sweep"]
-    plot_mass_sweep(
-        np.array(sweep["masses_kg"]), {name: sweep[name] for name in found["default"]},
-        folder / "fixed_base_sweep.png", "the fixed-base plans on a free satellite", tolerance=CAPTURE_TOLERANCE,
-        default=DEFAULT_SATELLITE_MASS,
-    )  # fmt: skip
+    figures.append((
+        "the figure of the satellite-mass sweep",
+        lambda: plot_mass_sweep(
+            np.array(sweep["masses_kg"]), {name: sweep[name] for name in found["default"]},
+            folder / "fixed_base_sweep.png", "the fixed-base plans on a free satellite", tolerance=CAPTURE_TOLERANCE,
+            default=DEFAULT_SATELLITE_MASS,
+        ),
+    ))  # fmt: skip
     default = found["default"]
     name = FIXED_BASE_SHOWN
     t, q, base = tracking["rows"]
@@ -666,13 +675,15 @@ def run_claims(
             claim.figures.append(EQ7_FIGURE)
             claim.numbers["equations_latex"] = eq7
     progress.stage("the fixed-base claim")
-    results["fixed_base"] = _fixed_base_claim(claims, work, motions, sweep, tracking)
+    figures: list = []  # drawn at the end, at once
+    results["fixed_base"] = _fixed_base_claim(claims, work, motions, sweep, tracking, figures)
     progress.stage("the contacts of every motion")
     results["contacts"] = contact_claim(claims, robot, motions, sim_motions)
     progress.stage("the claim that the satellite can be spared")
     rows = {r["label"]: r["peak_torque_per_joint_Nm"] for r in results["planners"]["comparison"]}
     torques = {"sec. 2.2 quintic": results["inverse_problem"]["quintic"]["peak_torque_Nm"], **rows}
     results["spared"] = spared_claim(
-        claims, motions, work, flight, results["fixed_base"], rotations, torques, document["generator"]
+        claims, motions, work, flight, results["fixed_base"], rotations, torques, document["generator"], figures
     )
+    run_tasks(figures, jobs)  # each figure in a worker of its own
     return results
