@@ -104,3 +104,36 @@ def test_reduced_dynamics_through_the_batch_equal_pinocchio_state_by_state(name)
     ):
         np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * np.abs(want).max())
     np.testing.assert_allclose(batched.generalized_inertias(q), looped.generalized_inertias(q), rtol=1e-12, atol=1e-12)
+
+
+def _every_robot():
+    from spacearm_pin.model.robots import robot_names, robot_urdfs
+
+    seen: dict[object, str] = {}
+    for name in robot_names():
+        seen.setdefault(robot_urdfs()[name], name)
+    return sorted(seen.values())
+
+
+def test_every_robot_of_example_robot_data_on_a_satellite():
+    """Every robot the toolkit loads free-floating: the batch where it applies, else it says it does not."""
+    checked, unsupported = [], []
+    rng = np.random.default_rng(SEED)
+    for name in _every_robot():
+        try:
+            robot = _floating(name)
+        except Exception:  # refused by the loader (a joint of several DOF...): test_verify_sweep's concern
+            continue
+        model, data = robot.model, robot.model.createData()
+        if not BatchCrba.supports(model):
+            unsupported.append(name)
+            continue
+        q_full = _random_configurations(model, 6, rng)
+        mass, _ = BatchCrba(model)(q_full)
+        for s, q in enumerate(q_full):
+            reference = pin.crba(model, data, q)
+            reference = np.triu(reference) + np.triu(reference, 1).T
+            worst = np.max(np.abs(mass[s] - reference))
+            assert worst <= MATRIX_RTOL * np.max(np.abs(reference)), (name, SEED, s, worst)
+        checked.append(name)
+    assert len(checked) >= 30, (checked, unsupported)
