@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from .. import progress
-from ..interrupts import signals_deferred
+from ..interrupts import forget_interrupts, signals_deferred
 
 #: The tasks of the pool being run, inherited by its forked workers.
 _TASKS: list[Callable[[], Any]] = []
@@ -39,8 +39,10 @@ def _worker_init() -> None:
     The parent's handlers would raise an interrupt inside the worker, which multiprocessing reports
     with a traceback; everything a worker writes is inside the caller's work folder, which the
     caller removes as a whole, so a worker may end on the spot. An ignored signal stays ignored.
+    An interrupt the parent had received when it forked the worker is not the worker's.
     """
     progress.configure(False)
+    forget_interrupts()  # a worker forked after the parent's interrupt (the pool replacing one that ended) starts clean
     for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         if signal.getsignal(signum) is not signal.SIG_IGN:
             signal.signal(signum, signal.SIG_DFL)
