@@ -493,110 +493,6 @@ def _planner_claims(claims: list[Claim], robot, folder: Path, motions: list[dict
     return {"comparison": table}
 
 
-def _fixed_base_sweep(robot, half: int) -> tuple[dict[str, Any] | None, dict[str, list[float]], dict[str, list]]:
-    """The fixed-base plans with the satellite free: every other swept mass from ``half`` (0 or 1), a part each.
-
-    The first half also flies them on the default satellite, and keeps per motion its times [s] and
-    the default satellite's rotation [rad] over them (for the spared claim). :func:`_sweep_merged`
-    puts the two halves together.
-    """
-    from .fixed_base import SWEEP_MASSES, default_satellite_misses, paper_motions, sweep_misses
-
-    kept: dict[str, list] = {}
-    motions = paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL)
-    default = default_satellite_misses(motions, kept) if half == 0 else None
-    return default, sweep_misses(motions, SWEEP_MASSES[half::2]), kept
-
-
-def _sweep_merged(halves: list[tuple[dict[str, Any] | None, dict[str, list[float]], dict[str, list]]]):
-    """The two parts of :func:`_fixed_base_sweep` as ``fixed_base_check`` gives them in one, and the rotations kept."""
-    from .fixed_base import SWEEP_MASSES, fixed_base_summary
-
-    (default, even, kept), (_, odd, _) = halves
-    misses = {name: [float("nan")] * len(SWEEP_MASSES) for name in even}
-    for name in even:
-        misses[name][0::2], misses[name][1::2] = even[name], odd[name]
-    assert default is not None
-    return fixed_base_summary(default, SWEEP_MASSES, misses), kept
-
-
-def _fixed_base_tracking(robot) -> dict[str, Any]:
-    """The sec. 2.2 goal tracked in the inertial frame, and the sec. 2.2 plan's rows with the satellite free."""
-    from ..model.floating import load_floating_robot
-    from .fixed_base import floating_rows, paper_motions, tracked_miss
-
-    motions = paper_motions(robot, INVERSE_TARGET, INVERSE_DURATION, COMPARE_START, COMPARE_GOAL)
-    floating = load_floating_robot(with_visuals=False)
-    t, q, base = floating_rows(floating, *motions[FIXED_BASE_SHOWN][:2])
-    return {
-        "tracked_inertial": tracked_miss(floating, np.zeros(3), INVERSE_TARGET, INVERSE_DURATION),
-        "rows": (t, q, base),
-    }
-
-
-#: The motion of the fixed-base check shown in 3-D.
-FIXED_BASE_SHOWN = "sec. 2.2 quintic"
-
-
-def _fixed_base_claim(
-    claims: list[Claim],
-    folder: Path,
-    shown: list[dict[str, Any]],
-    found: dict[str, Any],
-    tracking: dict[str, Any],
-    figures: list,
-) -> dict[str, Any]:
-    """The fixed-base claim; its figure is appended to ``figures`` as ``(what, draw)``."""
-    from ..model.floating import DEFAULT_SATELLITE_MASS
-    from ..plots import plot_mass_sweep
-
-    found["tracked_inertial"] = tracking["tracked_inertial"]
-    sweep = found["sweep"]
-    figures.append((
-        "the figure of the satellite-mass sweep",
-        lambda: plot_mass_sweep(
-            np.array(sweep["masses_kg"]), {name: sweep[name] for name in found["default"]},
-            folder / "fixed_base_sweep.png", "the fixed-base plans on a free satellite", tolerance=CAPTURE_TOLERANCE,
-            default=DEFAULT_SATELLITE_MASS,
-        ),
-    ))  # fmt: skip
-    default = found["default"]
-    name = FIXED_BASE_SHOWN
-    t, q, base = tracking["rows"]
-    shown.append({
-        "claim": "fixed-base", "title": f"{name} plan with the {DEFAULT_SATELLITE_MASS:g} kg satellite free: it turns "
-        f"{np.degrees(default[name]['max_rotation_rad']):.3g} deg, the tool misses the target by "
-        f"{default[name]['miss_m']:.3g} m", "t": t, "q": q, "target": INVERSE_TARGET, "base_pose": base,
-    })  # fmt: skip
-    holds = all(r["miss_m"] <= CAPTURE_TOLERANCE for r in default.values())
-    worst = max(default, key=lambda name: default[name]["miss_m"])
-    parts = "; ".join(
-        f"{name}: satellite turns {np.degrees(r['max_rotation_rad']):.3g} deg, tool misses by "
-        f"{r['miss_m'] * 1e3:.3g} mm (fixed base {r['fixed_base_miss_m'] * 1e3:.2g} mm)"
-        for name, r in default.items()
-    )
-    smallest = found["smallest_mass_kg"]
-    needed = ", ".join(
-        f"{name} {'>' + format(max(sweep['masses_kg']), 'g') if m is None else format(m, '.3g')} kg"
-        for name, m in smallest.items()
-    )
-    claims.append(
-        Claim(
-            "fixed-base", "1, 2", "the fixed-base assumption holds for the paper's motions (the satellite does not "
-            "move)", CONFIRMED if holds else REFUTED,
-            f"with the default satellite ({DEFAULT_SATELLITE_MASS:g} kg, a 2 m cube; the paper gives none) free, the "
-            f"joints following the fixed-base plans: {parts}. Worst: {worst}. Smallest satellite mass for which the "
-            f"fixed-base plan still captures within +-{CAPTURE_TOLERANCE * 1e3:g} mm (swept 10 kg to 100 t): {needed}. "
-            "The sec. 2.2 goal reached on a straight line in the inertial frame instead (--track inertial, "
-            f"generalized Jacobian, {INVERSE_DURATION:g} s): the satellite turns "
-            f"{np.degrees(found['tracked_inertial']['max_rotation_rad']):.3g} deg and the tool misses by "
-            f"{found['tracked_inertial']['miss_m'] * 1e3:.2g} mm",
-            figures=["fixed_base_sweep.png"], numbers=found,
-        )
-    )  # fmt: skip
-    return found
-
-
 def _import_what_the_parts_share() -> None:
     """Import the libraries every part uses (matplotlib's Agg backend, scipy's integrators) in this process."""
     import scipy.integrate  # noqa: F401
@@ -627,6 +523,7 @@ def run_claims(
         The results, JSON-ready, by part.
     """
     from .contacts import contact_claim
+    from .fixed_base_claim import fixed_base_claim, fixed_base_sweep, fixed_base_tracking, sweep_merged
     from .parallel import run_tasks
     from .spared import spared_claim, spared_flight
     from .spared_plan import stored_plan
@@ -646,19 +543,19 @@ def run_claims(
     # 2.0): the workers take them in this order
     tasks = [
         ("the simulations of sec. 2.1", part(_sim_claims_kept)),
-        ("the inertial tracking of the sec. 2.2 goal", lambda: _fixed_base_tracking(robot)),
+        ("the inertial tracking of the sec. 2.2 goal", lambda: fixed_base_tracking(robot)),
         ("our plan that spares the satellite", lambda: spared_flight(plan, work)),
         ("the correction of eq. (7)", lambda: _eq7_corrected(robot, work)),
         ("the inverse problem of sec. 2.2", part(_inverse_claim, with_motions=True)),
-        ("the satellite-mass sweep of the fixed-base plans (half)", lambda: _fixed_base_sweep(robot, 0)),
-        ("the satellite-mass sweep of the fixed-base plans (other half)", lambda: _fixed_base_sweep(robot, 1)),
+        ("the satellite-mass sweep of the fixed-base plans (half)", lambda: fixed_base_sweep(robot, 0)),
+        ("the satellite-mass sweep of the fixed-base plans (other half)", lambda: fixed_base_sweep(robot, 1)),
         ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
         ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
     ]
     _import_what_the_parts_share()  # once, before the workers fork, rather than once in each
     meanwhile = ("reading the URDF with yourdfpy and checking tables 1 and 2", lambda: model_claims(claims))
     sims, tracking, flight, eq7, inverse, *halves, dynamics, planners = run_tasks(tasks, jobs, meanwhile)
-    sweep, rotations = _sweep_merged(halves)
+    sweep, rotations = sweep_merged(halves)
     (sim_runs, sim_motions), sim_found, sim_shown = sims
     sims = (sim_runs, sim_found, sim_shown)
     results: dict[str, Any] = {}
@@ -676,7 +573,7 @@ def run_claims(
             claim.numbers["equations_latex"] = eq7
     progress.stage("the fixed-base claim")
     figures: list = []  # drawn at the end, at once
-    results["fixed_base"] = _fixed_base_claim(claims, work, motions, sweep, tracking, figures)
+    results["fixed_base"] = fixed_base_claim(claims, work, motions, sweep, tracking, figures)
     progress.stage("the contacts of every motion")
     results["contacts"] = contact_claim(claims, robot, motions, sim_motions)
     progress.stage("the claim that the satellite can be spared")
