@@ -22,6 +22,7 @@ against ``pinocchio.crba`` on the robots of example-robot-data (``tests/test_bat
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -174,7 +175,7 @@ class BatchCrba:
             turned = np.matmul(joint.inertia, r_body)  # r_body @ inertia (symmetric)
             bodies.append((joint.mass, com, np.einsum("ijn,kjn->ikn", turned, r_body)))
         # composites of the subtrees about the base origin, leaves first: m, h = m c, I_O
-        tree = [[m, m * c, i + m * _shift(c)] for m, c, i in bodies]
+        tree: list[list[Any]] = [[m, m * c, i + m * _shift(c)] for m, c, i in bodies]
         for b in range(len(self._joints), 0, -1):
             parent = self._joints[b - 1].parent
             for slot in range(3):
@@ -205,13 +206,13 @@ class BatchCrba:
                 mass[:, other, joint.idx_v] = mass[:, joint.idx_v, other] = value
         if not composite:
             return mass, None
-        total = sum(m for m, _, _ in bodies)
-        centre = sum(m * c for m, c, _ in bodies) / total
-        inertia_c = sum(i + m * _shift(c - centre) for m, c, i in bodies)  # about C: no m |C|^2 cancellation
+        total = float(sum(m for m, _, _ in bodies))
+        centre: np.ndarray = np.sum([m * c for m, c, _ in bodies], axis=0) / total
+        inertia_c: np.ndarray = np.sum([i + m * _shift(c - centre) for m, c, i in bodies], axis=0)  # no m |C|^2 loss
         skew = np.zeros((n, 3, 3))
         for (i, j), sign in _SKEW_ENTRIES.items():
             skew[:, i, j], skew[:, j, i] = sign * centre[_SKEW_INDEX[i, j]], -sign * centre[_SKEW_INDEX[i, j]]
-        return mass, (np.full(n, float(total)), skew, np.ascontiguousarray(np.moveaxis(inertia_c, 2, 0)))
+        return mass, (np.full(n, total), skew, np.ascontiguousarray(np.moveaxis(inertia_c, 2, 0)))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
