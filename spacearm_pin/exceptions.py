@@ -156,6 +156,7 @@ _ELSEWHERE = {
     "SweepSpecError": "sweep.spec",
     "SweepRuntimeError": "sweep.engine",
     "ResumeError": "sweep.results",
+    "EverySampleFailsError": "sweep.first_samples",
     "SymbolsOptionError": "verify.formats",
     "LatexModelError": "verify.latex_text",
     "OctaveModelError": "verify.octave_model",
