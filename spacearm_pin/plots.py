@@ -22,10 +22,52 @@ def _pyplot():
     return plt
 
 
+def write_tight_png(fig: Any, target: str | Path, dpi: float, metadata: dict[str, str] | None = None) -> None:
+    """``fig.savefig(target, format="png", dpi=dpi, bbox_inches="tight")`` with one draw instead of two.
+
+    Matplotlib draws a figure once to find its tight box and again to save it (half of the
+    reproduction's figure time). Here it is drawn once at ``dpi`` and the image cropped to the
+    box padded by ``savefig.pad_inches`` (the padding beyond the canvas in the figure's background
+    colour); the same picture but for sub-pixel antialiasing and a pixel more or less at the edges.
+    A box that leaves the canvas (an artist outside it) goes through ``savefig``.
+
+    Args:
+        fig: the figure (Agg canvas).
+        target: the PNG file.
+        dpi: resolution [dots per inch].
+        metadata: PNG ``tEXt`` entries (matplotlib adds its ``Software`` entry, as ``savefig``).
+    """
+    import math
+
+    import matplotlib
+    import matplotlib.colors
+    import matplotlib.image
+
+    fig.set_dpi(dpi)
+    fig.canvas.draw()
+    box = fig.get_tightbbox(fig.canvas.get_renderer())
+    width, height = fig.get_size_inches()
+    if box.x0 < 0 or box.y0 < 0 or box.x1 > width or box.y1 > height:  # an artist outside the canvas: savefig's way
+        fig.savefig(target, format="png", dpi=dpi, bbox_inches="tight", metadata=metadata)
+        return
+    image = np.asarray(fig.canvas.buffer_rgba())
+    rows, cols = image.shape[:2]
+    pad = float(matplotlib.rcParams["savefig.pad_inches"]) * dpi
+    top, bottom = math.floor(rows - box.y1 * dpi - pad), math.ceil(rows - box.y0 * dpi + pad)
+    left, right = math.floor(box.x0 * dpi - pad), math.ceil(box.x1 * dpi + pad)
+    # the padding beyond the canvas is the figure's background, as savefig draws it there
+    out = np.empty((bottom - top, right - left, 4), dtype=np.uint8)
+    out[:] = np.round(np.array(matplotlib.colors.to_rgba(fig.get_facecolor())) * 255).astype(np.uint8)
+    r0, c0 = max(top, 0), max(left, 0)
+    r1, c1 = min(bottom, rows), min(right, cols)
+    out[r0 - top : r1 - top, c0 - left : c1 - left] = image[r0:r1, c0:c1]
+    matplotlib.image.imsave(target, out, format="png", dpi=dpi, metadata=metadata)
+
+
 def _save(fig: Any, path: str | Path) -> Path:
     plt = _pyplot()
     try:
-        return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight"))
+        return write_atomic(path, lambda tmp: write_tight_png(fig, tmp, 110))
     finally:
         plt.close(fig)
 

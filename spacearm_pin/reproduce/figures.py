@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..atomic import write_atomic
+from ..plots import write_tight_png
 
 #: PNG ``tEXt`` key holding the figure's annotations (a JSON list of strings).
 ANNOTATIONS_KEY = "spacearm annotations"
@@ -57,9 +58,7 @@ def save_figure(fig: Any, path: str | Path) -> Path:
     texts = [t.get_text() for t in fig.findobj(Text) if t.get_gid() == ANNOTATION_GID]
     metadata = {ANNOTATIONS_KEY: json.dumps(texts)}
     try:
-        return write_atomic(
-            path, lambda tmp: fig.savefig(tmp, format="png", dpi=DPI, bbox_inches="tight", metadata=metadata)
-        )
+        return write_atomic(path, lambda tmp: write_tight_png(fig, tmp, DPI, metadata))
     finally:
         plt.close(fig)
 
