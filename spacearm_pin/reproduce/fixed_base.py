@@ -108,10 +108,6 @@ class _KnotMotion:
         return traj.q, traj.qd
 
 
-def _knot_motion(t_knots: np.ndarray, q_knots: np.ndarray) -> JointMotion:
-    return _KnotMotion(t_knots, q_knots)
-
-
 def paper_motions(robot, inverse_target: np.ndarray, inverse_duration: float, start, goal) -> dict[str, Any]:
     """The motions to check: ``name -> (joint motion, duration [s], goal [m], fixed-base miss [m])``.
 
@@ -151,7 +147,7 @@ def paper_motions(robot, inverse_target: np.ndarray, inverse_duration: float, st
         ("smooth (ours)", smooth_plan(p_start, goal, SMOOTH_SPEED_MARGIN * 0.3, rate=SMOOTH_RATE), "plan"),
     ):
         t_knots, q_knots = plan_knots(kin, np.asarray(start, float), plan, timing)
-        motion, duration, target = _knot_motion(t_knots, q_knots), float(t_knots[-1]), np.asarray(goal, float)
+        motion, duration, target = _KnotMotion(t_knots, q_knots), float(t_knots[-1]), np.asarray(goal, float)
         out[name] = (motion, duration, target, fixed_miss(motion, duration, target))
     return out
 
