@@ -103,11 +103,14 @@ class CsvTableWriter:
         """
         import mmap
         import signal
+        import warnings
 
         half = block.shape[0] // 2
         second = block[half:]
         shared = mmap.mmap(-1, 8 + second.size * MAX_NUMBER_BYTES + second.shape[0])
-        pid = os.fork()
+        with warnings.catch_warnings():  # Python 3.12+ warns of OpenMP's idle threads: the child takes no lock
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
         if pid == 0:  # the child: format, copy, exit without Python's clean-up
             status = 1
             try:
