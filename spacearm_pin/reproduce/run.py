@@ -375,5 +375,5 @@ def run_claims(
     results["spared"] = spared_claim(
         claims, motions, work, flight, results["fixed_base"], rotations, torques, document["generator"], figures
     )
-    run_tasks(figures, jobs)  # each figure in a worker of its own
+    run_tasks(figures, jobs, desc="figures")  # each figure in a worker of its own
     return results
