@@ -8,10 +8,13 @@ about it). Robots with revolute joints about rotated axes (the arm), trees with 
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from spacearm_pin.exceptions import InertiaWarning
 from spacearm_pin.model.batch_crba import BatchCrba
 from spacearm_pin.model.floating import load_floating_robot
 from spacearm_pin.model.floating_inverse import ReducedInverseDynamics
@@ -121,7 +124,9 @@ def test_every_robot_of_example_robot_data_on_a_satellite():
     rng = np.random.default_rng(SEED)
     for name in _every_robot():
         try:
-            robot = _floating(name)
+            with warnings.catch_warnings():  # a robot whose root has a degenerate inertia: not this test's concern
+                warnings.simplefilter("ignore", InertiaWarning)
+                robot = _floating(name)
         except Exception:  # refused by the loader (a joint of several DOF...): test_verify_sweep's concern
             continue
         model, data = robot.model, robot.model.createData()
