@@ -332,23 +332,25 @@ def run_claims(
 
         return task
 
-    # the longest first (CPU seconds measured in one process, loaded: 4.0, 3.9, 2.6-4.3, 3.1, 2.7, 2.6, 2.6, 2.4,
-    # 2.0): the workers take them in this order
-    tasks = [
-        ("the simulations of sec. 2.1", part(sim_claims_kept)),
-        ("the inertial tracking of the sec. 2.2 goal", lambda: fixed_base_tracking(robot)),
-        ("our plan that spares the satellite", lambda: spared_flight(plan, work)),
-        ("the correction of eq. (7)", lambda: _eq7_corrected(robot, work)),
-        ("the inverse problem of sec. 2.2", part(inverse_claim, with_motions=True)),
-        ("the satellite-mass sweep of the fixed-base plans (half)", lambda: fixed_base_sweep(robot, 0)),
-        ("the satellite-mass sweep of the fixed-base plans (other half)", lambda: fixed_base_sweep(robot, 1)),
-        ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
-        ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
-    ]
+    # the longest first (CPU seconds in one process, loaded: 3.3, 3.2, 3.2, 2.1, 1.9, 1.7, 1.6, 1.3, 1.1;
+    # python tools/reproduce_parts.py): the workers take them in this order
+    tasks = {
+        "eq7": ("the correction of eq. (7)", lambda: _eq7_corrected(robot, work)),
+        "tracking": ("the inertial tracking of the sec. 2.2 goal", lambda: fixed_base_tracking(robot)),
+        "sims": ("the simulations of sec. 2.1", part(sim_claims_kept)),
+        "inverse": ("the inverse problem of sec. 2.2", part(inverse_claim, with_motions=True)),
+        "flight": ("our plan that spares the satellite", lambda: spared_flight(plan, work)),
+        "planners": ("the planners of sec. 3", part(_planner_claims, with_motions=True)),
+        "even": ("the satellite-mass sweep of the fixed-base plans (half)", lambda: fixed_base_sweep(robot, 0)),
+        "odd": ("the satellite-mass sweep of the fixed-base plans (other half)", lambda: fixed_base_sweep(robot, 1)),
+        "dynamics": ("the dynamics verification of eqs. (5)-(8)", part(_dynamics_claims)),
+    }
     _import_what_the_parts_share()  # once, before the workers fork, rather than once in each
     meanwhile = ("reading the URDF with yourdfpy and checking tables 1 and 2", lambda: model_claims(claims))
-    sims, tracking, flight, eq7, inverse, *halves, dynamics, planners = run_tasks(tasks, jobs, meanwhile)
-    sweep, rotations = sweep_merged(halves)
+    done = dict(zip(tasks, run_tasks(list(tasks.values()), jobs, meanwhile), strict=True))
+    sims, tracking, flight, eq7 = done["sims"], done["tracking"], done["flight"], done["eq7"]
+    inverse, dynamics, planners = done["inverse"], done["dynamics"], done["planners"]
+    sweep, rotations = sweep_merged([done["even"], done["odd"]])
     (sim_runs, sim_motions), sim_found, sim_shown = sims
     sims = (sim_runs, sim_found, sim_shown)
     results: dict[str, Any] = {}
