@@ -59,7 +59,13 @@ _received: list[int] = []
 _inside: list[bool] = []
 
 
+#: The process whose :func:`termination_signals` block installed the handlers.
+_owner: list[int] = []
+
+
 def _raise_terminated(signum: int, frame: FrameType | None) -> None:
+    if _owner and os.getpid() != _owner[-1]:  # a forked child before it set its own handlers: end quietly
+        os._exit(128 + signum)
     _received.append(signum)
     raise Terminated(signum)
 
@@ -116,7 +122,9 @@ def termination_signals() -> Iterator[None]:
     A signal that was ignored when the block was entered (``nohup`` ignores SIGHUP, a shell
     ignores SIGINT for background jobs) stays ignored. Each signal is also noted
     (:func:`pending_interrupt`; cleared on entering). The previous handlers are restored on
-    leaving, so the block can be used from tests that call the command line in-process.
+    leaving, so the block can be used from tests that call the command line in-process. A
+    process forked inside the block (a pool's worker) that gets a signal before it has set
+    handlers of its own ends at once, exit status 128 + the signal, without a traceback.
     """
     forget_interrupts()
     if threading.current_thread() is not threading.main_thread():
@@ -124,9 +132,11 @@ def termination_signals() -> Iterator[None]:
         return
     previous = _swap_handlers(_raise_terminated)
     _inside.append(True)
+    _owner.append(os.getpid())
     try:
         yield
     finally:
+        _owner.pop()
         _inside.pop()
         _restore_handlers(previous)
 

@@ -250,3 +250,25 @@ def test_an_interrupt_swallowed_while_loading_stops_the_command_there(work, wher
     )  # fmt: skip
     _assert_interrupted(proc.returncode, proc.stderr, signal.SIGINT)
     assert proc.stdout == ""
+
+
+def test_a_child_forked_inside_the_block_ends_quietly_on_a_signal(tmp_path):
+    """A pool's worker gets the parent's handlers with fork: before it sets its own, a signal ends it (no traceback)."""
+    from spacearm_pin.interrupts import termination_signals
+
+    err = tmp_path / "child.err"
+    with termination_signals():
+        pid = os.fork()
+        if pid == 0:  # the child: stderr to a file, then wait for the signal with the parent's handler
+            fd = os.open(err, os.O_WRONLY | os.O_CREAT)
+            os.dup2(fd, 2)
+            try:
+                time.sleep(30)
+            finally:
+                sys.stderr.write("the handler raised instead of ending the process\n")
+                os._exit(1)
+        time.sleep(0.2)
+        os.kill(pid, signal.SIGTERM)
+        _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 128 + signal.SIGTERM, status
+    assert err.read_text() == ""

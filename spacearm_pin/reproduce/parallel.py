@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from .. import progress
-from ..interrupts import forget_interrupts, signals_deferred
+from ..interrupts import forget_interrupts, raise_if_interrupted, signals_deferred
 
 #: The tasks of the pool being run, inherited by its forked workers.
 _TASKS: list[Callable[[], Any]] = []
@@ -124,6 +124,7 @@ def run_tasks(
             if meanwhile is not None:
                 progress.stage(f"{len(tasks)} parts in {jobs} processes; here: {meanwhile[0]}")
                 meanwhile[1]()
+                raise_if_interrupted()  # swallowed in it (trimesh's imports): the workers it killed never answer
             for index, result in results_in_order:  # as they end
                 if isinstance(result, _Raised):
                     raise result.rebuild()
