@@ -30,6 +30,7 @@ from ..model.params import read_urdf_params
 from .canonical import canonical
 from .kinematics import Chain, MassElement, tree
 from .symbols import joint_symbols, parameter_table
+from .trigring import TrigRing, dot, quadratic
 
 #: Largest number of moving joints ``derive`` accepts (its time grows about 4x per joint:
 #: measured 0.6 s for the arm (3), see :func:`estimated_seconds`).
@@ -146,28 +147,18 @@ class SymbolicDynamics:
         )
 
 
-def _columns(chain: Chain, element: MassElement, n: int) -> list[tuple[sp.Matrix, sp.Matrix] | None]:
-    """Per joint: (linear velocity of the CoM, angular velocity) columns in the body's frame, or None."""
-    out: list[tuple[sp.Matrix, sp.Matrix] | None] = []
-    for j in range(n):
-        if not chain.is_ancestor(j, element.body):
-            out.append(None)
-            continue
-        joint = chain.joints[j]
-        axis = (chain.rotation(j, element.body).T * joint.axis).applyfunc(sp.expand)
-        if joint.prismatic:
-            out.append((axis, sp.zeros(3, 1)))
-        else:
-            arm = chain.origin_in(j, element.body) + element.com
-            out.append((axis.cross(arm).applyfunc(sp.expand), axis))
-    return out
+def mass_matrix(chain: Chain, elements: list[MassElement], n: int, ring: TrigRing | None = None) -> sp.Matrix:
+    """The fixed-base mass matrix M(q) (n, n) in canonical form, from the body-frame Jacobian columns.
 
-
-def mass_matrix(chain: Chain, elements: list[MassElement], n: int) -> sp.Matrix:
-    """The fixed-base mass matrix M(q) (n, n) in canonical form, from the body-frame Jacobian columns."""
-    mass = sp.zeros(n, n)
+    The products are taken in the polynomial ring of :class:`~.trigring.TrigRing` (``ring``, made
+    from ``chain`` and ``elements`` when not given), each entry then made canonical.
+    """
+    ring = TrigRing(chain, elements) if ring is None else ring
+    entries = {(i, j): ring.ring.zero for i in range(n) for j in range(i, n)}
     for element in elements:
-        columns = _columns(chain, element, n)
+        columns = ring.columns(element, n)
+        mass = ring.element(element.mass)
+        inertia = ring.matrix(element.inertia)
         for i in range(n):
             ci = columns[i]
             if ci is None:
@@ -176,12 +167,11 @@ def mass_matrix(chain: Chain, elements: list[MassElement], n: int) -> sp.Matrix:
                 cj = columns[j]
                 if cj is None:
                     continue
-                mass[i, j] += element.mass * ci[0].dot(cj[0]) + (ci[1].T * element.inertia * cj[1])[0, 0]
-    for i in range(n):
-        for j in range(i, n):
-            mass[i, j] = canonical(mass[i, j])
-            mass[j, i] = mass[i, j]
-    return mass
+                entries[(i, j)] += ring.reduce(mass * dot(ci[0], cj[0]) + quadratic(ci[1], inertia, cj[1]))
+    out = sp.zeros(n, n)
+    for (i, j), entry in entries.items():
+        out[i, j] = out[j, i] = ring.canonical(entry)
+    return out
 
 
 def _floating(  # type: ignore[no-untyped-def]
@@ -257,21 +247,27 @@ def derive(
     if n > MAX_DERIVE_DOF:
         raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
     params = read_urdf_params(robot.path)  # type: ignore[attr-defined]
-    # symbolic even with numbers: SymPy's Floats multiply slower than symbols
+    # with numbers (fixed base) the values enter the ring as exact fractions; the floating base needs M in symbols
     table = parameter_table(params, floating_links=base == "floating")
     q, qd, qdd = joint_symbols(n)
     joints, elements = tree(params, order, table)
     chain = Chain(joints, q)
-    mass = mass_matrix(chain, elements, n)
+    g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float).reshape(3)
+    gvec = sp.Matrix([_exact_or_float(v) for v in g])
+    numeric = numbers and base == "fixed"
+    values = {table.symbols[name]: value for name, value in table.values.items()} if numeric else None
+    ring = TrigRing(chain, elements, tuple(gvec), values)
+    mass = mass_matrix(chain, elements, n, ring)
     if base == "floating":
         return _floating(robot, params, table, chain, elements, mass, (q, qd, qdd), order, numbers, check, satellite)
     velocity = _velocity_terms(mass, q)
-    g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float).reshape(3)
-    gvec = sp.Matrix([_exact_or_float(v) for v in g])
-    potential = sp.Integer(0)
+    energy = ring.ring.zero
     if np.any(g != 0.0):
+        gring = ring.vector(gvec)
         for element in elements:
-            potential -= element.mass * gvec.dot(chain.world_position(element.body, element.com))
+            position = ring.world_position(element.body, ring.vector(element.com))
+            energy -= ring.reduce(ring.element(element.mass) * dot(gring, position))
+    potential = ring.canonical(energy)
     grav = tuple(canonical(sp.diff(potential, q[i])) for i in range(n))
     result = SymbolicDynamics(
         q=q, qd=qd, qdd=qdd, M=mass, velocity=velocity, gravity=grav,

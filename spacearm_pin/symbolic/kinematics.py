@@ -178,24 +178,33 @@ class Chain:
         """
         key = (ancestor, body)
         if key not in self._cache:
-            fixed = sp.eye(3)
-            factors: list[tuple[sp.Matrix, sp.Expr]] = []
-            for k in self.path(ancestor, body):
-                joint = self.joints[k]
-                if joint.rotation != sp.eye(3):
-                    fixed = fixed * joint.rotation
-                    factors = [(_cleaned(joint.rotation.T * axis), angle) for axis, angle in factors]
-                if joint.prismatic:
-                    continue
-                if factors and factors[-1][0] == joint.axis:
-                    factors[-1] = (joint.axis, factors[-1][1] + self.q[k])
-                else:
-                    factors.append((joint.axis, self.q[k]))
+            fixed, factors = self.factors(ancestor, body)
             out = fixed
             for axis, angle in factors:
                 out = (out * axis_rotation(axis, angle)).applyfunc(sp.expand)
             self._cache[key] = out
         return self._cache[key]
+
+    def factors(self, ancestor: int, body: int) -> tuple[sp.Matrix, list[tuple[sp.Matrix, sp.Expr]]]:
+        """``(F, [(a_1', t_1), ...])`` with :meth:`rotation` ``= F Rot(a_1', t_1) Rot(a_2', t_2) ...``.
+
+        ``F`` (3, 3) is the product of the fixed rotations, the ``a'`` unit axes (3, 1) (numbers) and
+        the ``t`` angles (a joint's symbol or a sum of neighbours' about one axis).
+        """
+        fixed = sp.eye(3)
+        factors: list[tuple[sp.Matrix, sp.Expr]] = []
+        for k in self.path(ancestor, body):
+            joint = self.joints[k]
+            if joint.rotation != sp.eye(3):
+                fixed = fixed * joint.rotation
+                factors = [(_cleaned(joint.rotation.T * axis), angle) for axis, angle in factors]
+            if joint.prismatic:
+                continue
+            if factors and factors[-1][0] == joint.axis:
+                factors[-1] = (joint.axis, factors[-1][1] + self.q[k])
+            else:
+                factors.append((joint.axis, self.q[k]))
+        return fixed, factors
 
     def origin_in(self, joint: int, body: int) -> sp.Matrix:
         """Position (3, 1) [m] of ``body``'s origin relative to ``joint``'s origin, in ``body``'s frame."""
