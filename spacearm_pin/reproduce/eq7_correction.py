@@ -75,8 +75,9 @@ def eq7_correction(robot: Any) -> dict[str, Any]:
     """
     import sympy as sp
 
+    from ..symbolic.canonical import canonical
     from ..symbolic.codegen import latex_parameter
-    from ..symbolic.derive import canonical, derive
+    from ..symbolic.derive import derive
 
     derived = derive(robot).tau[1]
     printed = _tau2(PRINTED, robot)

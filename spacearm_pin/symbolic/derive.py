@@ -24,10 +24,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import sympy as sp
+from sympy.polys.domains import QQ
 
 from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..model.params import read_urdf_params
-from .canonical import canonical
 from .kinematics import Chain, MassElement, tree
 from .symbols import joint_symbols, parameter_table
 from .trigring import TrigRing, dot, quadratic
@@ -147,13 +147,20 @@ class SymbolicDynamics:
         )
 
 
-def mass_matrix(chain: Chain, elements: list[MassElement], n: int, ring: TrigRing | None = None) -> sp.Matrix:
-    """The fixed-base mass matrix M(q) (n, n) in canonical form, from the body-frame Jacobian columns.
+@dataclass(frozen=True)
+class RingMatrix:
+    """A symmetric matrix of :class:`~.trigring.TrigRing` elements (upper triangle), and its ring."""
 
-    The products are taken in the polynomial ring of :class:`~.trigring.TrigRing` (``ring``, made
-    from ``chain`` and ``elements`` when not given), each entry then made canonical.
-    """
-    ring = TrigRing(chain, elements) if ring is None else ring
+    ring: TrigRing
+    entries: dict[tuple[int, int], object]
+
+    def __getitem__(self, index: tuple[int, int]) -> object:
+        i, j = index
+        return self.entries[(min(i, j), max(i, j))]
+
+
+def ring_mass_matrix(ring: TrigRing, elements: list[MassElement], n: int) -> RingMatrix:
+    """The fixed-base mass matrix M(q) (n, n) as ring elements, from the body-frame Jacobian columns."""
     entries = {(i, j): ring.ring.zero for i in range(n) for j in range(i, n)}
     for element in elements:
         columns = ring.columns(element, n)
@@ -168,9 +175,19 @@ def mass_matrix(chain: Chain, elements: list[MassElement], n: int, ring: TrigRin
                 if cj is None:
                     continue
                 entries[(i, j)] += ring.reduce(mass * dot(ci[0], cj[0]) + quadratic(ci[1], inertia, cj[1]))
+    return RingMatrix(ring, entries)  # type: ignore[arg-type]
+
+
+def mass_matrix(chain: Chain, elements: list[MassElement], n: int, ring: RingMatrix | None = None) -> sp.Matrix:
+    """The fixed-base mass matrix M(q) (n, n) in canonical form, from the body-frame Jacobian columns.
+
+    The products are taken in the polynomial ring of :class:`~.trigring.TrigRing` (``ring``: the
+    matrix already there, else made from ``chain`` and ``elements``), each entry then made canonical.
+    """
+    ring = ring_mass_matrix(TrigRing(chain, elements), elements, n) if ring is None else ring
     out = sp.zeros(n, n)
-    for (i, j), entry in entries.items():
-        out[i, j] = out[j, i] = ring.canonical(entry)
+    for (i, j), entry in ring.entries.items():
+        out[i, j] = out[j, i] = ring.ring.canonical(entry)  # type: ignore[arg-type]
     return out
 
 
@@ -257,26 +274,26 @@ def derive(
     numeric = numbers and base == "fixed"
     values = {table.symbols[name]: value for name, value in table.values.items()} if numeric else None
     ring = TrigRing(chain, elements, tuple(gvec), values)
-    mass = mass_matrix(chain, elements, n, ring)
+    in_ring = ring_mass_matrix(ring, elements, n)
+    mass = mass_matrix(chain, elements, n, in_ring)
     if base == "floating":
         return _floating(robot, params, table, chain, elements, mass, (q, qd, qdd), order, numbers, check, satellite)
-    velocity = _velocity_terms(mass, q)
+    velocity = _velocity_terms(in_ring, q)
     energy = ring.ring.zero
     if np.any(g != 0.0):
         gring = ring.vector(gvec)
         for element in elements:
             position = ring.world_position(element.body, ring.vector(element.com))
             energy -= ring.reduce(ring.element(element.mass) * dot(gring, position))
-    potential = ring.canonical(energy)
-    grav = tuple(canonical(sp.diff(potential, q[i])) for i in range(n))
+    grav = tuple(ring.canonical(ring.diff(energy, i)) for i in range(n))
     result = SymbolicDynamics(
         q=q, qd=qd, qdd=qdd, M=mass, velocity=velocity, gravity=grav,
         parameters=dict(table.values), symbols=dict(table.symbols), joint_names=tuple(order), arm=table.arm,
         robot_name=params.name, gravity_vector=(float(g[0]), float(g[1]), float(g[2])),
         values=dict(table.values),
     )  # fmt: skip
-    if numbers:
-        result = _chopped(result.numeric())
+    if numbers:  # the ring had the values already: M, the velocity terms and gravity are expanded in numbers
+        result = _chopped(replace(result, parameters={}, symbols={}), expand=False)
     if check:
         check_against_pinocchio(result, robot)
     return result
@@ -286,19 +303,25 @@ def _exact_or_float(value: float) -> sp.Expr:
     return sp.Integer(int(value)) if float(value).is_integer() else sp.Float(value, 17)
 
 
-def _velocity_terms(mass: sp.Matrix, q: tuple[sp.Symbol, ...]) -> tuple[dict[tuple[int, int], sp.Expr], ...]:
-    """Per joint i, the coefficient of qd_j qd_k (j <= k) from the Christoffel symbols of M."""
+def _velocity_terms(mass: RingMatrix, q: tuple[sp.Symbol, ...]) -> tuple[dict[tuple[int, int], sp.Expr], ...]:
+    """Per joint i, the coefficient of qd_j qd_k (j <= k) from the Christoffel symbols of M (in its ring)."""
     n = len(q)
-    dm = [[[sp.diff(mass[i, j], q[k]) for k in range(n)] for j in range(n)] for i in range(n)]
+    ring = mass.ring
+    dm = {(i, j, k): ring.diff(mass[i, j], k) for i in range(n) for j in range(i, n) for k in range(n)}
+
+    def d(i: int, j: int, k: int) -> object:
+        return dm[(min(i, j), max(i, j), k)]
+
+    half = QQ(1, 2)
     rows = []
     for i in range(n):
         row: dict[tuple[int, int], sp.Expr] = {}
         for j in range(n):
             for k in range(j, n):
-                gamma = dm[i][j][k] - dm[j][k][i] / 2
+                gamma = d(i, j, k) - d(j, k, i) * half  # type: ignore[operator]
                 if k != j:
-                    gamma += dm[i][k][j] - dm[k][j][i] / 2
-                coefficient = sp.expand(gamma)
+                    gamma += d(i, k, j) - d(k, j, i) * half  # type: ignore[operator]
+                coefficient = ring.canonical(gamma)
                 if coefficient != 0:
                     row[(j, k)] = coefficient
         rows.append(row)
@@ -309,8 +332,8 @@ def _velocity_terms(mass: sp.Matrix, q: tuple[sp.Symbol, ...]) -> tuple[dict[tup
 CHOP_RELATIVE = 1e-13
 
 
-def _chop(expr: sp.Expr) -> sp.Expr:
-    terms = sp.Add.make_args(sp.expand(expr))
+def _chop(expr: sp.Expr, expand: bool = True) -> sp.Expr:
+    terms = sp.Add.make_args(sp.expand(expr) if expand else expr)
     coefficients = [abs(float(t.as_coeff_Mul()[0])) for t in terms]
     if not coefficients:
         return expr
@@ -318,15 +341,16 @@ def _chop(expr: sp.Expr) -> sp.Expr:
     return sp.Add(*[t for t, c in zip(terms, coefficients, strict=True) if c > floor])
 
 
-def _chopped(result: SymbolicDynamics) -> SymbolicDynamics:
+def _chopped(result: SymbolicDynamics, expand: bool = True) -> SymbolicDynamics:
+    """Rounding residue dropped (:data:`CHOP_RELATIVE`); ``expand=False``: the expressions are sums already."""
     return replace(
         result,
-        M=result.M.applyfunc(_chop),
-        velocity=tuple({key: _chop(c) for key, c in row.items()} for row in result.velocity),
-        gravity=tuple(_chop(g) for g in result.gravity),
+        M=result.M.applyfunc(lambda e: _chop(e, expand)),
+        velocity=tuple({key: _chop(c, expand) for key, c in row.items()} for row in result.velocity),
+        gravity=tuple(_chop(g, expand) for g in result.gravity),
         parameters={},
         symbols={},
-        definitions=tuple((symbol, _chop(expr)) for symbol, expr in result.definitions),
+        definitions=tuple((symbol, _chop(expr, expand)) for symbol, expr in result.definitions),
     )
 
 

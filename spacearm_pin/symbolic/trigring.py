@@ -189,6 +189,23 @@ class TrigRing:
         return self.ring.from_dict({k: c for k, c in out.items() if c})
 
     # conversion out
+    def diff(self, poly: PolyElement, k: int) -> PolyElement:
+        """``d poly / d q_k`` (``d z_a / d q_k = i (d a / d q_k) z_a``, a prismatic position as a polynomial)."""
+        m = len(self.angles)
+        weights = [f[k] for f in self._frequencies]
+        q = self.chain.q[k]
+        position = self.gens.index(q) if q in self.gens else None
+        out: dict[tuple[int, ...], Any] = {}
+        for monom, coeff in poly.items():
+            w = sum(weights[a] * (monom[a] - monom[m + a]) for a in range(m) if weights[a])
+            if w:
+                key = (*monom[: 2 * m], monom[2 * m] + 1, *monom[2 * m + 1 :])
+                out[key] = out.get(key, QQ.zero) + w * coeff
+            if position is not None and monom[position]:
+                key = (*monom[:position], monom[position] - 1, *monom[position + 1 :])
+                out[key] = out.get(key, QQ.zero) + monom[position] * coeff
+        return self.reduce(self.ring.from_dict({key: c for key, c in out.items() if c}))
+
     def canonical(self, poly: PolyElement) -> sp.Expr:
         """The ring element's real part as an expression in :func:`~.canonical.canonical` form.
 
