@@ -22,6 +22,7 @@ from __future__ import annotations
 from typing import Any
 
 import sympy as sp
+from sympy.core.add import _addsort
 from sympy.polys.domains import QQ
 from sympy.polys.rings import PolyElement, PolyRing
 
@@ -238,10 +239,13 @@ class TrigRing:
         terms = []
         for (kind, frequency), row in total.items():
             function, sign = self._function(kind, frequency)
-            terms += [
-                sp.Mul(_number(sign * c, self._floats), *self._monomial(rest), function) for rest, c in row.items() if c
-            ]
-        return sp.Add(*terms)
+            for rest, c in row.items():
+                if c:
+                    factors = self._monomial(rest)
+                    number = _number(sign * c, self._floats)
+                    terms.append(_term(number, function) if not factors else sp.Mul(number, *factors, function))
+        # the terms are distinct products: SymPy's own order of an Add's terms, without its collection
+        return sp.Add._from_args(_addsort_copy(terms)) if len(terms) > 1 else (terms[0] if terms else sp.Integer(0))
 
     def _function(self, kind: str, frequency: tuple[int, ...]) -> tuple[sp.Expr, int]:
         """``(kind(angle), sign)`` of a frequency vector, the angle's sign normalised as :func:`canonical` does."""
@@ -267,6 +271,20 @@ def _normalised(kind: str, frequency: tuple[int, ...]) -> tuple[str, tuple[int, 
                 return kind, frequency, 1
             return kind, tuple(-x for x in frequency), -1 if kind == "sin" else 1
     return "1", frequency, 0 if kind == "sin" else 1
+
+
+def _term(number: sp.Expr, function: sp.Expr) -> sp.Expr:
+    """``number * function`` as ``Mul`` builds it (the number first), without its flattening."""
+    if function == 1:
+        return number
+    if number == 1 and number.is_Integer:
+        return function
+    return sp.Mul._from_args((number, function))
+
+
+def _addsort_copy(terms: list[sp.Expr]) -> list[sp.Expr]:
+    _addsort(terms)
+    return terms
 
 
 def _number(c: Any, floats: bool) -> sp.Expr:
