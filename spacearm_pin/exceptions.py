@@ -161,6 +161,7 @@ _ELSEWHERE = {
     "OctaveModelError": "verify.octave_model",
     "SymbolicModelError": "verify.sympy_model",
     "DeriveLimitError": "symbolic.derive",
+    "DeriveSizeError": "symbolic.derive",
     "DeriveBugError": "symbolic.derive",
     "FloatingLimitError": "symbolic.floating",
     "SegmentError": "motion.min_rotation_waypoints",

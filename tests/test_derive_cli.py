@@ -100,6 +100,7 @@ def test_bad_inputs_are_one_line_exit_2(capsys, tmp_path):
     cases = [
         (["derive", "--joint", "4"], "--joint 4"),
         (["derive", "--robot", "xarm7"], "at most 6"),
+        (["derive", "--robot", "kinova", "--out", str(tmp_path / "kinova.py")], "use --numbers (estimated"),
         (["derive", "--gravity", "0,0"], "--gravity"),
         (["derive", "--out", str(tmp_path / "missing" / "x.py")], "missing"),
         (["derive", "--base-mass", "100"], "--base floating"),
@@ -115,6 +116,7 @@ def test_bad_inputs_are_one_line_exit_2(capsys, tmp_path):
     )
     assert result.returncode == 2 and result.stderr.count("\n") == 1 and "Traceback" not in result.stderr
     assert not (tmp_path / "missing").exists() and not (tmp_path / "bad-name.m").exists()
+    assert not (tmp_path / "kinova.py").exists()
 
 
 def test_a_failed_check_is_an_internal_error_and_writes_nothing(capsys, tmp_path, monkeypatch):

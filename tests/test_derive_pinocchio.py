@@ -6,6 +6,8 @@ code ``derive`` generates) and compared with ``pinocchio.rnea`` on states drawn 
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -13,7 +15,7 @@ import sympy as sp
 
 from spacearm_pin.model.robot import load_robot
 from spacearm_pin.model.robots import find_robot_urdf
-from spacearm_pin.symbolic.derive import MAX_DERIVE_DOF, DeriveLimitError, derive
+from spacearm_pin.symbolic.derive import MAX_DERIVE_DOF, MAX_DERIVE_SECONDS, DeriveLimitError, DeriveSizeError, derive
 
 SEED = 7
 STATES = 30
@@ -120,22 +122,63 @@ def test_refused_beyond_the_limit():
     assert "7 moving joints" in str(info.value) and "estimated" in str(info.value)
 
 
+def test_refused_beyond_the_estimated_time_with_the_estimate_of_numbers():
+    """kinova in symbols: 6 joints along 6 directions, over 240 s when measured; sized and refused up front."""
+    robot = load_robot(find_robot_urdf("kinova"), with_visuals=False)
+    start = time.perf_counter()
+    with pytest.raises(DeriveSizeError) as info:
+        derive(robot)
+    assert time.perf_counter() - start < 30.0  # the sizing, not the derivation
+    error = info.value
+    assert error.estimate_s > MAX_DERIVE_SECONDS
+    assert error.numbers_s is not None and error.numbers_s < MAX_DERIVE_SECONDS
+    assert "estimated" in str(error) and "use --numbers" in str(error) and "\n" not in str(error)
+
+
+#: Robots of example-robot-data within the limit (20 when written: ur3/5/10 and their variants, the
+#: pendulums, kinova, so100, so101, bolt, hextilt, iris, finger_edu, ...).
+EVERY_ROBOT_CHECKED = 20
+
 
 @pytest.mark.slow
 def test_every_robot_of_example_robot_data_within_the_limit_equals_pinocchio():
+    """Every robot: derived (--numbers, gravity) and equal to RNEA; every other robot for a reason asserted here.
+
+    About 4 min on one loaded core when written (so101 the slowest, 1-2 min: README, "Equations in closed
+    form"); a failure prints every robot's time and outcome.
+    """
+    from spacearm_pin.exceptions import UrdfError
     from spacearm_pin.model.robots import robot_names, robot_urdfs
 
     seen: dict[object, str] = {}
     for name in robot_names():
         seen.setdefault(robot_urdfs()[name], name)
-    checked = []
+    checked, report, failed = [], [], []
     for name in sorted(seen.values()):
         try:
             robot = load_robot(find_robot_urdf(name), with_visuals=False)
-        except Exception:  # a robot the toolkit refuses to load: test_verify_sweep's concern
+        except UrdfError as error:  # e.g. quadrotor_base, no joint: the loader's refusal, test_verify_sweep's concern
+            report.append(f"{name}: not loaded ({error})")
             continue
-        if 1 <= robot.model.nv <= MAX_DERIVE_DOF:
+        nv = robot.model.nv
+        if nv == 0:
+            report.append(f"{name}: 0 moving joints, nothing to derive")
+            continue
+        if nv > MAX_DERIVE_DOF:  # refused up front, before any work
+            with pytest.raises(DeriveLimitError):
+                derive(robot, numbers=True)
+            report.append(f"{name}: {nv} moving joints, refused")
+            continue
+        start = time.perf_counter()
+        try:
             dyn = derive(robot, gravity=(0.0, 0.0, -9.81), numbers=True)
             _compare(robot, dyn, (0.0, 0.0, -9.81))
-            checked.append(name)
-    assert len(checked) >= 15, checked  # ur3/5/10, the pendulums, kinova, so100, bolt, ... (20 when written)
+        except Exception as error:  # reported, with every robot's time, below
+            failed.append(name)
+            report.append(f"{name}: {nv} joints, FAILED after {time.perf_counter() - start:.1f} s: {error!r}"[:400])
+            continue
+        checked.append(name)
+        report.append(f"{name}: {nv} joints, equal to Pinocchio in {time.perf_counter() - start:.1f} s")
+    print("\n".join(report))
+    assert not failed, "\n".join(report)
+    assert len(checked) >= EVERY_ROBOT_CHECKED, "\n".join(report)

@@ -6,13 +6,15 @@ Method (Lagrange, written from the body Jacobians):
   column depends only on the joints between its joint and the body, and rotations about one
   axis compose into the sum of their angles (``sin(q2 + q3)``) by construction;
 - ``M_ij = sum_e m_e v_ei . v_ej + w_ei^T I_e w_ej`` over the mass elements (links, with those
-  fixed to them), expanded, then brought to a canonical form by one cheap identity, products of
-  sines and cosines to sums (:func:`canonical`): every term is then a product of parameters
-  times ``sin`` or ``cos`` of an integer combination of joint angles, so equal expressions have
-  equal terms (no ``simplify()``);
-- the velocity terms from Christoffel symbols of M (derivatives of canonical terms stay
-  canonical), grouped by the rate products ``qd_j qd_k`` (j <= k);
-- gravity from the potential ``-sum_e m_e g^T r_e`` of the CoMs in the root frame.
+  fixed to them), in SymPy's polynomial ring with every sine and cosine written in
+  ``exp(+-i a)`` (:mod:`.trigring`), so products of sines and cosines are sums as they are made,
+  then written in the canonical form of :func:`~.canonical.canonical`: every term a product of
+  parameters times ``sin`` or ``cos`` of an integer combination of joint angles, so equal
+  expressions have equal terms (no ``simplify()``); with ``numbers`` the URDF's values enter the
+  ring as exact fractions (fewer terms: so101, 6 off-axis joints, in about a minute);
+- the velocity terms from Christoffel symbols of M (derivatives taken in the ring), grouped by
+  the rate products ``qd_j qd_k`` (j <= k);
+- gravity from the potential ``-sum_e m_e g^T r_e`` of the CoMs in the root frame (in the ring).
 
 Every result is checked against Pinocchio (RNEA) on seeded states before it is returned
 (:func:`check_against_pinocchio`); a mismatch is a :class:`DeriveBugError` (exit 3).
@@ -29,7 +31,7 @@ from sympy.polys.domains import QQ
 from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..model.params import read_urdf_params
 from .kinematics import Chain, MassElement, tree
-from .symbols import joint_symbols, parameter_table
+from .symbols import ParameterTable, joint_symbols, parameter_table
 from .trigring import TrigRing, dot, quadratic
 
 #: Largest number of moving joints ``derive`` accepts (its time grows about 4x per joint:
@@ -57,6 +59,37 @@ class DeriveLimitError(SpacearmError):
         super().__init__(
             f"derive: {dof} moving joints, expected at most {limit} (estimated {estimate_s:.3g} s and expressions "
             "too long to read); use verify's numeric hint, or a sub-chain of the robot"
+        )
+
+
+#: Wall time [s] per term product of the mass matrix (:meth:`~.trigring.TrigRing.products`), the
+#: whole derivation and its check over it, measured on the loaded 2-core machine: hextilt_flying_arm_5
+#: symbolic 194 s for 5.2e6, so101 with numbers 90 s for 2.8e6, kinova symbolic over 240 s for 6.6e6.
+SECONDS_PER_PRODUCT = 4e-5
+#: Longest estimated derivation ``derive`` starts [s]; beyond, :class:`DeriveSizeError` (kinova and
+#: so100 in symbols, estimated 266 s and 257 s; with ``--numbers`` 37 s and 34 s).
+MAX_DERIVE_SECONDS = 240.0
+
+
+class DeriveSizeError(SpacearmError):
+    """A derivation estimated longer than :data:`MAX_DERIVE_SECONDS`, refused before it starts.
+
+    Attributes:
+        estimate_s: its estimated time [s].
+        limit_s: :data:`MAX_DERIVE_SECONDS`.
+        numbers_s: the estimate with ``--numbers`` [s], or ``None`` when it already had them.
+    """
+
+    def __init__(self, estimate_s: float, limit_s: float, numbers_s: float | None):
+        self.estimate_s, self.limit_s, self.numbers_s = estimate_s, limit_s, numbers_s
+        hint = (
+            f"use --numbers (estimated {numbers_s:.3g} s), or a sub-chain of the robot"
+            if numbers_s is not None
+            else "use a sub-chain of the robot, or verify's numeric hint"
+        )
+        super().__init__(
+            f"derive: estimated {estimate_s:.3g} s (joint axes along several directions make long products), "
+            f"expected at most MAX_DERIVE_SECONDS = {limit_s:.3g} s; {hint}"
         )
 
 
@@ -244,6 +277,7 @@ def derive(
 
     Raises:
         DeriveLimitError: more than :data:`MAX_DERIVE_DOF` moving joints.
+        DeriveSizeError: a fixed base estimated beyond :data:`MAX_DERIVE_SECONDS` (sized before it starts).
         FloatingLimitError: ``floating`` with more than :data:`~.floating.MAX_FLOATING_DOF` joints.
         DeriveBugError: the result disagrees with Pinocchio (or, floating, with the reduced dynamics).
     """
@@ -274,6 +308,8 @@ def derive(
     numeric = numbers and base == "fixed"
     values = {table.symbols[name]: value for name, value in table.values.items()} if numeric else None
     ring = TrigRing(chain, elements, tuple(gvec), values)
+    if base == "fixed":
+        _size_check(ring, chain, elements, table, n, numeric)
     in_ring = ring_mass_matrix(ring, elements, n)
     mass = mass_matrix(chain, elements, n, in_ring)
     if base == "floating":
@@ -297,6 +333,25 @@ def derive(
     if check:
         check_against_pinocchio(result, robot)
     return result
+
+
+def estimated_ring_seconds(ring: TrigRing, elements: list[MassElement], n: int) -> float:
+    """Estimated time [s] of a derivation from the work of its mass matrix (:data:`SECONDS_PER_PRODUCT`)."""
+    return SECONDS_PER_PRODUCT * ring.products(elements, n)
+
+
+def _size_check(
+    ring: TrigRing, chain: Chain, elements: list[MassElement], table: ParameterTable, n: int, numeric: bool
+) -> None:
+    """Raise :class:`DeriveSizeError` when the derivation is estimated beyond :data:`MAX_DERIVE_SECONDS`."""
+    estimate = estimated_ring_seconds(ring, elements, n)
+    if estimate <= MAX_DERIVE_SECONDS:
+        return
+    numbers_s = None
+    if not numeric:
+        values = {table.symbols[name]: value for name, value in table.values.items()}
+        numbers_s = estimated_ring_seconds(TrigRing(chain, elements, values=values), elements, n)
+    raise DeriveSizeError(estimate, MAX_DERIVE_SECONDS, numbers_s)
 
 
 def _exact_or_float(value: float) -> sp.Expr:

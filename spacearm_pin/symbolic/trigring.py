@@ -85,6 +85,7 @@ class TrigRing:
         self._cos = [(z + u) * QQ(1, 2) for z, u in zip(zs, us, strict=True)]
         self._sin = [(z - u) * i * QQ(-1, 2) for z, u in zip(zs, us, strict=True)]
         self._rotations: dict[tuple[int, int], Mat] = {}
+        self._columns: dict[int, tuple[MassElement, list[tuple[Vec, Vec] | None]]] = {}
         self._functions: dict[tuple[str, tuple[int, ...]], tuple[sp.Expr, int]] = {}
         self._frequencies = [tuple(int(angle.coeff(q)) for q in chain.q) for angle in angles]
 
@@ -151,6 +152,29 @@ class TrigRing:
 
     def columns(self, element: MassElement, n: int) -> list[tuple[Vec, Vec] | None]:
         """Per joint: (linear velocity of the CoM, angular velocity) columns in the body's frame, or None."""
+        if id(element) not in self._columns:
+            self._columns[id(element)] = (element, self._new_columns(element, n))
+        return self._columns[id(element)][1]
+
+    def products(self, elements: list[MassElement], n: int) -> int:
+        """How many term products the mass matrix takes: its work, known before it is done.
+
+        The sum over the elements and the pairs of columns ``i <= j`` of the terms of one times those
+        of the other (linear, plus three times angular: the inertia between them).
+        """
+        total = 0
+        for element in elements:
+            sizes = [
+                None if c is None else (sum(len(x) for x in c[0]), sum(len(x) for x in c[1]))
+                for c in self.columns(element, n)
+            ]
+            for i, si in enumerate(sizes):
+                for sj in sizes[i:]:
+                    if si is not None and sj is not None:
+                        total += si[0] * sj[0] + 3 * si[1] * sj[1]
+        return total
+
+    def _new_columns(self, element: MassElement, n: int) -> list[tuple[Vec, Vec] | None]:
         com = self.vector(element.com)
         out: list[tuple[Vec, Vec] | None] = []
         for j in range(n):
