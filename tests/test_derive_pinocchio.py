@@ -144,8 +144,8 @@ EVERY_ROBOT_CHECKED = 20
 def test_every_robot_of_example_robot_data_within_the_limit_equals_pinocchio():
     """Every robot: derived (--numbers, gravity) and equal to RNEA; every other robot for a reason asserted here.
 
-    About 4 min on one loaded core when written (so101 the slowest, 1-2 min: README, "Equations in closed
-    form"); a failure prints every robot's time and outcome.
+    2 min 40 s (151 s of CPU) on the loaded 2-core machine when written, so101 the slowest (70 s; README,
+    "Equations in closed form"); a failure prints every robot's time and outcome.
     """
     from spacearm_pin.exceptions import UrdfError
     from spacearm_pin.model.robots import robot_names, robot_urdfs
