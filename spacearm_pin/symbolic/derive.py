@@ -11,7 +11,7 @@ Method (Lagrange, written from the body Jacobians):
   then written in the canonical form of :func:`~.canonical.canonical`: every term a product of
   parameters times ``sin`` or ``cos`` of an integer combination of joint angles, so equal
   expressions have equal terms (no ``simplify()``); with ``numbers`` the URDF's values enter the
-  ring as exact fractions (fewer terms: so101, 6 off-axis joints, in about a minute);
+  ring as exact fractions (fewer terms: so101, its axes along several directions, in 57 s of CPU);
 - the velocity terms from Christoffel symbols of M (derivatives taken in the ring), grouped by
   the rate products ``qd_j qd_k`` (j <= k);
 - gravity from the potential ``-sum_e m_e g^T r_e`` of the CoMs in the root frame (in the ring).
