@@ -6,13 +6,15 @@ Method (Lagrange, written from the body Jacobians):
   column depends only on the joints between its joint and the body, and rotations about one
   axis compose into the sum of their angles (``sin(q2 + q3)``) by construction;
 - ``M_ij = sum_e m_e v_ei . v_ej + w_ei^T I_e w_ej`` over the mass elements (links, with those
-  fixed to them), expanded, then brought to a canonical form by one cheap identity, products of
-  sines and cosines to sums (:func:`canonical`): every term is then a product of parameters
-  times ``sin`` or ``cos`` of an integer combination of joint angles, so equal expressions have
-  equal terms (no ``simplify()``);
-- the velocity terms from Christoffel symbols of M (derivatives of canonical terms stay
-  canonical), grouped by the rate products ``qd_j qd_k`` (j <= k);
-- gravity from the potential ``-sum_e m_e g^T r_e`` of the CoMs in the root frame.
+  fixed to them), in SymPy's polynomial ring with every sine and cosine written in
+  ``exp(+-i a)`` (:mod:`.trigring`), so products of sines and cosines are sums as they are made,
+  then written in the canonical form of :func:`~.canonical.canonical`: every term a product of
+  parameters times ``sin`` or ``cos`` of an integer combination of joint angles, so equal
+  expressions have equal terms (no ``simplify()``); with ``numbers`` the URDF's values enter the
+  ring as exact fractions (fewer terms: so101, its axes along several directions, in 57 s of CPU);
+- the velocity terms from Christoffel symbols of M (derivatives taken in the ring), grouped by
+  the rate products ``qd_j qd_k`` (j <= k);
+- gravity from the potential ``-sum_e m_e g^T r_e`` of the CoMs in the root frame (in the ring).
 
 Every result is checked against Pinocchio (RNEA) on seeded states before it is returned
 (:func:`check_against_pinocchio`); a mismatch is a :class:`DeriveBugError` (exit 3).
@@ -24,12 +26,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import sympy as sp
+from sympy.polys.domains import QQ
 
 from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..model.params import read_urdf_params
-from .canonical import canonical
 from .kinematics import Chain, MassElement, tree
-from .symbols import joint_symbols, parameter_table
+from .symbols import ParameterTable, joint_symbols, parameter_table
+from .trigring import TrigRing, dot, quadratic
 
 #: Largest number of moving joints ``derive`` accepts (its time grows about 4x per joint:
 #: measured 0.6 s for the arm (3), see :func:`estimated_seconds`).
@@ -56,6 +59,37 @@ class DeriveLimitError(SpacearmError):
         super().__init__(
             f"derive: {dof} moving joints, expected at most {limit} (estimated {estimate_s:.3g} s and expressions "
             "too long to read); use verify's numeric hint, or a sub-chain of the robot"
+        )
+
+
+#: Wall time [s] per term product of the mass matrix (:meth:`~.trigring.TrigRing.products`), the
+#: whole derivation and its check over it, measured on the loaded 2-core machine: hextilt_flying_arm_5
+#: symbolic 194 s for 5.2e6, so101 with numbers 90 s for 2.8e6, kinova symbolic over 240 s for 6.6e6.
+SECONDS_PER_PRODUCT = 4e-5
+#: Longest estimated derivation ``derive`` starts [s]; beyond, :class:`DeriveSizeError` (kinova and
+#: so100 in symbols, estimated 266 s and 257 s; with ``--numbers`` 37 s and 34 s).
+MAX_DERIVE_SECONDS = 240.0
+
+
+class DeriveSizeError(SpacearmError):
+    """A derivation estimated longer than :data:`MAX_DERIVE_SECONDS`, refused before it starts.
+
+    Attributes:
+        estimate_s: its estimated time [s].
+        limit_s: :data:`MAX_DERIVE_SECONDS`.
+        numbers_s: the estimate with ``--numbers`` [s], or ``None`` when it already had them.
+    """
+
+    def __init__(self, estimate_s: float, limit_s: float, numbers_s: float | None):
+        self.estimate_s, self.limit_s, self.numbers_s = estimate_s, limit_s, numbers_s
+        hint = (
+            f"use --numbers (estimated {numbers_s:.3g} s), or a sub-chain of the robot"
+            if numbers_s is not None
+            else "use a sub-chain of the robot, or verify's numeric hint"
+        )
+        super().__init__(
+            f"derive: estimated {estimate_s:.3g} s (joint axes along several directions make long products), "
+            f"expected at most MAX_DERIVE_SECONDS = {limit_s:.3g} s; {hint}"
         )
 
 
@@ -146,28 +180,25 @@ class SymbolicDynamics:
         )
 
 
-def _columns(chain: Chain, element: MassElement, n: int) -> list[tuple[sp.Matrix, sp.Matrix] | None]:
-    """Per joint: (linear velocity of the CoM, angular velocity) columns in the body's frame, or None."""
-    out: list[tuple[sp.Matrix, sp.Matrix] | None] = []
-    for j in range(n):
-        if not chain.is_ancestor(j, element.body):
-            out.append(None)
-            continue
-        joint = chain.joints[j]
-        axis = (chain.rotation(j, element.body).T * joint.axis).applyfunc(sp.expand)
-        if joint.prismatic:
-            out.append((axis, sp.zeros(3, 1)))
-        else:
-            arm = chain.origin_in(j, element.body) + element.com
-            out.append((axis.cross(arm).applyfunc(sp.expand), axis))
-    return out
+@dataclass(frozen=True)
+class RingMatrix:
+    """A symmetric matrix of :class:`~.trigring.TrigRing` elements (upper triangle), and its ring."""
+
+    ring: TrigRing
+    entries: dict[tuple[int, int], object]
+
+    def __getitem__(self, index: tuple[int, int]) -> object:
+        i, j = index
+        return self.entries[(min(i, j), max(i, j))]
 
 
-def mass_matrix(chain: Chain, elements: list[MassElement], n: int) -> sp.Matrix:
-    """The fixed-base mass matrix M(q) (n, n) in canonical form, from the body-frame Jacobian columns."""
-    mass = sp.zeros(n, n)
+def ring_mass_matrix(ring: TrigRing, elements: list[MassElement], n: int) -> RingMatrix:
+    """The fixed-base mass matrix M(q) (n, n) as ring elements, from the body-frame Jacobian columns."""
+    entries = {(i, j): ring.ring.zero for i in range(n) for j in range(i, n)}
     for element in elements:
-        columns = _columns(chain, element, n)
+        columns = ring.columns(element, n)
+        mass = ring.element(element.mass)
+        inertia = ring.matrix(element.inertia)
         for i in range(n):
             ci = columns[i]
             if ci is None:
@@ -176,12 +207,21 @@ def mass_matrix(chain: Chain, elements: list[MassElement], n: int) -> sp.Matrix:
                 cj = columns[j]
                 if cj is None:
                     continue
-                mass[i, j] += element.mass * ci[0].dot(cj[0]) + (ci[1].T * element.inertia * cj[1])[0, 0]
-    for i in range(n):
-        for j in range(i, n):
-            mass[i, j] = canonical(mass[i, j])
-            mass[j, i] = mass[i, j]
-    return mass
+                entries[(i, j)] += ring.reduce(mass * dot(ci[0], cj[0]) + quadratic(ci[1], inertia, cj[1]))
+    return RingMatrix(ring, entries)  # type: ignore[arg-type]
+
+
+def mass_matrix(chain: Chain, elements: list[MassElement], n: int, ring: RingMatrix | None = None) -> sp.Matrix:
+    """The fixed-base mass matrix M(q) (n, n) in canonical form, from the body-frame Jacobian columns.
+
+    The products are taken in the polynomial ring of :class:`~.trigring.TrigRing` (``ring``: the
+    matrix already there, else made from ``chain`` and ``elements``), each entry then made canonical.
+    """
+    ring = ring_mass_matrix(TrigRing(chain, elements), elements, n) if ring is None else ring
+    out = sp.zeros(n, n)
+    for (i, j), entry in ring.entries.items():
+        out[i, j] = out[j, i] = ring.ring.canonical(entry)  # type: ignore[arg-type]
+    return out
 
 
 def _floating(  # type: ignore[no-untyped-def]
@@ -237,6 +277,7 @@ def derive(
 
     Raises:
         DeriveLimitError: more than :data:`MAX_DERIVE_DOF` moving joints.
+        DeriveSizeError: a fixed base estimated beyond :data:`MAX_DERIVE_SECONDS` (sized before it starts).
         FloatingLimitError: ``floating`` with more than :data:`~.floating.MAX_FLOATING_DOF` joints.
         DeriveBugError: the result disagrees with Pinocchio (or, floating, with the reduced dynamics).
     """
@@ -257,52 +298,85 @@ def derive(
     if n > MAX_DERIVE_DOF:
         raise DeriveLimitError(n, MAX_DERIVE_DOF, estimated_seconds(n))
     params = read_urdf_params(robot.path)  # type: ignore[attr-defined]
-    # symbolic even with numbers: SymPy's Floats multiply slower than symbols
+    # with numbers (fixed base) the values enter the ring as exact fractions; the floating base needs M in symbols
     table = parameter_table(params, floating_links=base == "floating")
     q, qd, qdd = joint_symbols(n)
     joints, elements = tree(params, order, table)
     chain = Chain(joints, q)
-    mass = mass_matrix(chain, elements, n)
-    if base == "floating":
-        return _floating(robot, params, table, chain, elements, mass, (q, qd, qdd), order, numbers, check, satellite)
-    velocity = _velocity_terms(mass, q)
     g = np.zeros(3) if gravity is None else np.asarray(gravity, dtype=float).reshape(3)
     gvec = sp.Matrix([_exact_or_float(v) for v in g])
-    potential = sp.Integer(0)
+    numeric = numbers and base == "fixed"
+    values = {table.symbols[name]: value for name, value in table.values.items()} if numeric else None
+    ring = TrigRing(chain, elements, tuple(gvec), values)
+    if base == "fixed":
+        _size_check(ring, chain, elements, table, n, numeric)
+    in_ring = ring_mass_matrix(ring, elements, n)
+    mass = mass_matrix(chain, elements, n, in_ring)
+    if base == "floating":
+        return _floating(robot, params, table, chain, elements, mass, (q, qd, qdd), order, numbers, check, satellite)
+    velocity = _velocity_terms(in_ring, q)
+    energy = ring.ring.zero
     if np.any(g != 0.0):
+        gring = ring.vector(gvec)
         for element in elements:
-            potential -= element.mass * gvec.dot(chain.world_position(element.body, element.com))
-    grav = tuple(canonical(sp.diff(potential, q[i])) for i in range(n))
+            position = ring.world_position(element.body, ring.vector(element.com))
+            energy -= ring.reduce(ring.element(element.mass) * dot(gring, position))
+    grav = tuple(ring.canonical(ring.diff(energy, i)) for i in range(n))
     result = SymbolicDynamics(
         q=q, qd=qd, qdd=qdd, M=mass, velocity=velocity, gravity=grav,
         parameters=dict(table.values), symbols=dict(table.symbols), joint_names=tuple(order), arm=table.arm,
         robot_name=params.name, gravity_vector=(float(g[0]), float(g[1]), float(g[2])),
         values=dict(table.values),
     )  # fmt: skip
-    if numbers:
-        result = _chopped(result.numeric())
+    if numbers:  # the ring had the values already: M, the velocity terms and gravity are expanded in numbers
+        result = _chopped(replace(result, parameters={}, symbols={}), expand=False)
     if check:
         check_against_pinocchio(result, robot)
     return result
+
+
+def estimated_ring_seconds(ring: TrigRing, elements: list[MassElement], n: int) -> float:
+    """Estimated time [s] of a derivation from the work of its mass matrix (:data:`SECONDS_PER_PRODUCT`)."""
+    return SECONDS_PER_PRODUCT * ring.products(elements, n)
+
+
+def _size_check(
+    ring: TrigRing, chain: Chain, elements: list[MassElement], table: ParameterTable, n: int, numeric: bool
+) -> None:
+    """Raise :class:`DeriveSizeError` when the derivation is estimated beyond :data:`MAX_DERIVE_SECONDS`."""
+    estimate = estimated_ring_seconds(ring, elements, n)
+    if estimate <= MAX_DERIVE_SECONDS:
+        return
+    numbers_s = None
+    if not numeric:
+        values = {table.symbols[name]: value for name, value in table.values.items()}
+        numbers_s = estimated_ring_seconds(TrigRing(chain, elements, values=values), elements, n)
+    raise DeriveSizeError(estimate, MAX_DERIVE_SECONDS, numbers_s)
 
 
 def _exact_or_float(value: float) -> sp.Expr:
     return sp.Integer(int(value)) if float(value).is_integer() else sp.Float(value, 17)
 
 
-def _velocity_terms(mass: sp.Matrix, q: tuple[sp.Symbol, ...]) -> tuple[dict[tuple[int, int], sp.Expr], ...]:
-    """Per joint i, the coefficient of qd_j qd_k (j <= k) from the Christoffel symbols of M."""
+def _velocity_terms(mass: RingMatrix, q: tuple[sp.Symbol, ...]) -> tuple[dict[tuple[int, int], sp.Expr], ...]:
+    """Per joint i, the coefficient of qd_j qd_k (j <= k) from the Christoffel symbols of M (in its ring)."""
     n = len(q)
-    dm = [[[sp.diff(mass[i, j], q[k]) for k in range(n)] for j in range(n)] for i in range(n)]
+    ring = mass.ring
+    dm = {(i, j, k): ring.diff(mass[i, j], k) for i in range(n) for j in range(i, n) for k in range(n)}
+
+    def d(i: int, j: int, k: int) -> object:
+        return dm[(min(i, j), max(i, j), k)]
+
+    half = QQ(1, 2)
     rows = []
     for i in range(n):
         row: dict[tuple[int, int], sp.Expr] = {}
         for j in range(n):
             for k in range(j, n):
-                gamma = dm[i][j][k] - dm[j][k][i] / 2
+                gamma = d(i, j, k) - d(j, k, i) * half  # type: ignore[operator]
                 if k != j:
-                    gamma += dm[i][k][j] - dm[k][j][i] / 2
-                coefficient = sp.expand(gamma)
+                    gamma += d(i, k, j) - d(k, j, i) * half  # type: ignore[operator]
+                coefficient = ring.canonical(gamma)
                 if coefficient != 0:
                     row[(j, k)] = coefficient
         rows.append(row)
@@ -313,8 +387,8 @@ def _velocity_terms(mass: sp.Matrix, q: tuple[sp.Symbol, ...]) -> tuple[dict[tup
 CHOP_RELATIVE = 1e-13
 
 
-def _chop(expr: sp.Expr) -> sp.Expr:
-    terms = sp.Add.make_args(sp.expand(expr))
+def _chop(expr: sp.Expr, expand: bool = True) -> sp.Expr:
+    terms = sp.Add.make_args(sp.expand(expr) if expand else expr)
     coefficients = [abs(float(t.as_coeff_Mul()[0])) for t in terms]
     if not coefficients:
         return expr
@@ -322,15 +396,16 @@ def _chop(expr: sp.Expr) -> sp.Expr:
     return sp.Add(*[t for t, c in zip(terms, coefficients, strict=True) if c > floor])
 
 
-def _chopped(result: SymbolicDynamics) -> SymbolicDynamics:
+def _chopped(result: SymbolicDynamics, expand: bool = True) -> SymbolicDynamics:
+    """Rounding residue dropped (:data:`CHOP_RELATIVE`); ``expand=False``: the expressions are sums already."""
     return replace(
         result,
-        M=result.M.applyfunc(_chop),
-        velocity=tuple({key: _chop(c) for key, c in row.items()} for row in result.velocity),
-        gravity=tuple(_chop(g) for g in result.gravity),
+        M=result.M.applyfunc(lambda e: _chop(e, expand)),
+        velocity=tuple({key: _chop(c, expand) for key, c in row.items()} for row in result.velocity),
+        gravity=tuple(_chop(g, expand) for g in result.gravity),
         parameters={},
         symbols={},
-        definitions=tuple((symbol, _chop(expr)) for symbol, expr in result.definitions),
+        definitions=tuple((symbol, _chop(expr, expand)) for symbol, expr in result.definitions),
     )
 
 
