@@ -21,13 +21,18 @@ def main() -> None:
 
     times: list[tuple[float, str]] = []
 
-    def run_tasks(tasks, jobs=None, meanwhile=None, desc="claims"):
+    def run_tasks(tasks, jobs=None, meanwhile=None, desc="claims", then=None):
         out = []
         for what, function in ([meanwhile] if meanwhile is not None else []) + list(tasks):
             start = time.process_time()
             out.append(function())
             times.append((time.process_time() - start, what))
-        return out[1:] if meanwhile is not None else out
+        out = out[1:] if meanwhile is not None else out
+        if then is not None:  # the claims built after the parts, and their figures
+            start = time.process_time()
+            then[1](dict(enumerate(out)))
+            times.append((time.process_time() - start, "the claims after the parts, their figures"))
+        return out
 
     parallel.run_tasks = run_tasks
     folder = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp()) / "rep"

@@ -78,6 +78,7 @@ def run_tasks(
     jobs: int | None = None,
     meanwhile: tuple[str, Callable[[], None]] | None = None,
     desc: str = "claims",
+    then: tuple[set[int], Callable[[dict[int, Any]], None]] | None = None,
 ) -> list[Any]:
     """Run independent tasks, in parallel where ``jobs`` allows, and return their results in order.
 
@@ -89,6 +90,9 @@ def run_tasks(
         meanwhile: ``(what, function)`` run in this process while the workers run (before the
             tasks with ``jobs`` 1): work of its own, otherwise this process would only wait.
         desc: what the progress bar counts.
+        then: ``(indices, function)``: ``function(results)`` (index -> result) run in this process as
+            soon as the tasks of ``indices`` have ended, while the others may still run (with ``jobs``
+            1: after the last of them).
 
     Returns:
         ``[function() for each task]``, in the order of ``tasks``.
@@ -108,6 +112,8 @@ def run_tasks(
                 progress.stage(what)
                 results.append(function())
                 advance(1)
+                if then is not None and len(results) - 1 == max(then[0]):
+                    then[1](dict(enumerate(results)))
             return results
         import multiprocessing
 
@@ -131,6 +137,8 @@ def run_tasks(
                 found[index] = result
                 progress.stage(f"done: {tasks[index][0]}")
                 advance(1)
+                if then is not None and index in then[0] and then[0] <= found.keys():
+                    then[1](dict(found))
             results = [found[i] for i in range(len(tasks))]
             pool.close()
         except BaseException:

@@ -347,15 +347,40 @@ def run_claims(
     }
     _import_what_the_parts_share()  # once, before the workers fork, rather than once in each
     meanwhile = ("reading the URDF with yourdfpy and checking tables 1 and 2", lambda: model_claims(claims))
-    done = dict(zip(tasks, run_tasks(list(tasks.values()), jobs, meanwhile), strict=True))
-    sims, tracking, flight, eq7 = done["sims"], done["tracking"], done["flight"], done["eq7"]
-    inverse, dynamics, planners = done["inverse"], done["dynamics"], done["planners"]
-    sweep, rotations = sweep_merged([done["even"], done["odd"]])
-    (sim_runs, sim_motions), sim_found, sim_shown = sims
-    sims = (sim_runs, sim_found, sim_shown)
+    keys = list(tasks)
+    later: dict[str, Any] = {}  # the claims after the parts' (fixed base, contacts, spared), built in `after`
+
+    def after(found: dict[int, Any]) -> None:
+        """Everything but the dynamics and eq. (7) is in: the last claims and their figures, while those run."""
+        done = {keys[i]: result for i, result in found.items()}
+        later["claims"], later["motions"], later["results"] = [], [], {}
+        sweep, rotations = sweep_merged([done["even"], done["odd"]])
+        shown = [m for key in ("sims", "inverse", "planners") for m in done[key][2]]
+        figures: list = []
+        progress.stage("the fixed-base claim")
+        fixed = fixed_base_claim(later["claims"], work, later["motions"], sweep, done["tracking"], figures)
+        progress.stage("the contacts of every motion")
+        contacts = contact_claim(later["claims"], robot, shown + later["motions"], done["sims"][0][1])
+        progress.stage("the claim that the satellite can be spared")
+        rows = {r["label"]: r["peak_torque_per_joint_Nm"] for r in done["planners"][0]["comparison"]}
+        torques = {"sec. 2.2 quintic": done["inverse"][0]["quintic"]["peak_torque_Nm"], **rows}
+        spared = spared_claim(
+            later["claims"], later["motions"], work, done["flight"], fixed, rotations, torques, document["generator"],
+            figures,
+        )  # fmt: skip
+        later["results"] = {"fixed_base": fixed, "contacts": contacts, "spared": spared}
+        for what, draw in figures:
+            progress.stage(what)
+            draw()
+
+    needed = {keys.index(key) for key in keys if key not in ("eq7", "dynamics")}
+    done = dict(zip(keys, run_tasks(list(tasks.values()), jobs, meanwhile, then=(needed, after)), strict=True))
+    eq7 = done["eq7"]
+    (sim_runs, _), sim_found, sim_shown = done["sims"]
     results: dict[str, Any] = {}
     for key, (result, found, shown) in (
-        ("dynamics", dynamics), ("simulations", sims), ("inverse_problem", inverse), ("planners", planners),
+        ("dynamics", done["dynamics"]), ("simulations", (sim_runs, sim_found, sim_shown)),
+        ("inverse_problem", done["inverse"]), ("planners", done["planners"]),
     ):  # fmt: skip
         results[key] = result
         claims.extend(found)
@@ -366,16 +391,7 @@ def run_claims(
         if claim.id == "eq7":  # eq. (7) printed, corrected and their difference
             claim.figures.append(EQ7_FIGURE)
             claim.numbers["equations_latex"] = eq7
-    progress.stage("the fixed-base claim")
-    figures: list = []  # drawn at the end, at once
-    results["fixed_base"] = fixed_base_claim(claims, work, motions, sweep, tracking, figures)
-    progress.stage("the contacts of every motion")
-    results["contacts"] = contact_claim(claims, robot, motions, sim_motions)
-    progress.stage("the claim that the satellite can be spared")
-    rows = {r["label"]: r["peak_torque_per_joint_Nm"] for r in results["planners"]["comparison"]}
-    torques = {"sec. 2.2 quintic": results["inverse_problem"]["quintic"]["peak_torque_Nm"], **rows}
-    results["spared"] = spared_claim(
-        claims, motions, work, flight, results["fixed_base"], rotations, torques, document["generator"], figures
-    )
-    run_tasks(figures, jobs, desc="figures")  # each figure in a worker of its own
+    claims.extend(later["claims"])
+    motions.extend(later["motions"])
+    results.update(later["results"])
     return results
