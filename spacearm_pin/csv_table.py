@@ -8,17 +8,11 @@ are turned into line ends; about 5 times faster than ``savetxt`` and exact where
 rounds to 12 digits.
 
 :class:`CsvTableWriter` streams a table in blocks into one output file, atomically
-(:func:`write_csv_blocks`, through :func:`~spacearm_pin.atomic.write_atomic`). With
-``processes=2`` (Linux) a large block is formatted by two processes: a forked child formats its
-second half into shared memory while this process formats the first (orjson holds the GIL, so
-threads would take turns); the child only formats, this process writes every byte. The text is
-the same bytes either way (``tests/test_csv_table.py``).
+(:func:`write_csv_blocks`, through :func:`~spacearm_pin.atomic.write_atomic`).
 """
 
 from __future__ import annotations
 
-import os
-import sys
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import IO
@@ -27,10 +21,6 @@ import numpy as np
 
 #: Rows per block when a whole table is written (bounds the text held at once).
 BLOCK_ROWS = 65_536
-#: Rows from which a block is split between two processes (below, a fork costs more than it saves).
-PARALLEL_ROWS = 16_384
-#: Bytes of text a number can take in orjson's shortest form (``-2.2250738585072014e-308``) and its comma.
-MAX_NUMBER_BYTES = 25
 
 
 def format_block(table: np.ndarray) -> bytes:
@@ -68,14 +58,12 @@ class CsvTableWriter:
     Args:
         handle: the file, opened for writing bytes.
         columns: the header's column names.
-        processes: 2 to format large blocks in two processes (Linux; elsewhere one).
     """
 
-    def __init__(self, handle: IO[bytes], columns: Sequence[str], processes: int = 1):
+    def __init__(self, handle: IO[bytes], columns: Sequence[str]):
         self.handle = handle
         self.columns = list(columns)
         self.rows = 0
-        self.processes = processes if sys.platform.startswith("linux") and hasattr(os, "fork") else 1
         handle.write((",".join(self.columns) + "\n").encode())
 
     def write(self, block: np.ndarray) -> None:
@@ -84,69 +72,14 @@ class CsvTableWriter:
         if block.ndim != 2 or block.shape[1] != len(self.columns):
             raise ValueError(f"expected rows of {len(self.columns)} numbers, got shape {block.shape}")
         if block.shape[0] and np.all(np.isfinite(block)):
-            block = np.ascontiguousarray(block)
-            if self.processes >= 2 and block.shape[0] >= PARALLEL_ROWS:
-                self._write_in_two(block)
-            else:
-                self.handle.write(_rows_view(block))
-                self.handle.write(b"\n")
+            self.handle.write(_rows_view(np.ascontiguousarray(block)))
+            self.handle.write(b"\n")
         else:
             self.handle.write(format_block(block))
         self.rows += block.shape[0]
 
-    def _write_in_two(self, block: np.ndarray) -> None:
-        """Format the first half here and the second in a forked child, then write both in order.
 
-        The child writes its text's length and the text into an anonymous shared mapping and
-        exits; it touches no file and runs none of this process's clean-up. If it fails (no
-        memory, killed) this process formats the second half itself: the same bytes.
-        """
-        import mmap
-        import signal
-        import warnings
-
-        half = block.shape[0] // 2
-        second = block[half:]
-        shared = mmap.mmap(-1, 8 + second.size * MAX_NUMBER_BYTES + second.shape[0])
-        with warnings.catch_warnings():  # Python 3.12+ warns of OpenMP's idle threads: the child takes no lock
-            warnings.simplefilter("ignore", DeprecationWarning)
-            pid = os.fork()
-        if pid == 0:  # the child: format, copy, exit without Python's clean-up
-            status = 1
-            try:
-                for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-                    signal.signal(signum, signal.SIG_DFL)
-                text = _rows_view(second)
-                shared[8 : 8 + len(text)] = text
-                shared[:8] = len(text).to_bytes(8, "little")
-                status = 0
-            finally:
-                os._exit(status)
-        try:
-            self.handle.write(_rows_view(block[:half]))
-            self.handle.write(b"\n")
-            _, code = os.waitpid(pid, 0)
-            pid = 0
-            length = int.from_bytes(shared[:8], "little")
-            if code == 0 and length:
-                with memoryview(shared) as view:
-                    self.handle.write(view[8 : 8 + length])
-            else:
-                self.handle.write(_rows_view(second))
-            self.handle.write(b"\n")
-        finally:
-            if pid:  # interrupted while the child works: stop it
-                import contextlib
-
-                with contextlib.suppress(OSError):
-                    os.kill(pid, signal.SIGKILL)
-                    os.waitpid(pid, 0)
-            shared.close()
-
-
-def write_csv_blocks(
-    path: str | Path, columns: Sequence[str], blocks: Callable[[], Iterable[np.ndarray]], processes: int = 1
-) -> Path:
+def write_csv_blocks(path: str | Path, columns: Sequence[str], blocks: Callable[[], Iterable[np.ndarray]]) -> Path:
     """Write a CSV table atomically from blocks of rows (a temporary file, then a rename).
 
     Args:
@@ -154,7 +87,6 @@ def write_csv_blocks(
         columns: column names.
         blocks: a function returning the blocks, each shape (N_i, len(columns)); called once,
             while the temporary file is open (so that the blocks are computed as they are written).
-        processes: 2 to format large blocks in two processes (:class:`CsvTableWriter`).
 
     Returns:
         The path written.
@@ -163,7 +95,7 @@ def write_csv_blocks(
 
     def write(tmp: Path) -> None:
         with open(tmp, "wb", buffering=1 << 20) as handle:
-            writer = CsvTableWriter(handle, columns, processes)
+            writer = CsvTableWriter(handle, columns)
             for block in blocks():
                 writer.write(block)
 

@@ -7,7 +7,6 @@ import csv
 import numpy as np
 import pytest
 
-from spacearm_pin import csv_table
 from spacearm_pin.csv_table import format_block, write_csv_blocks, write_table_csv
 
 from .cases import SEED, rng
@@ -56,35 +55,3 @@ def test_a_whole_table(tmp_path):
     table = np.arange(12, dtype=float).reshape(4, 3) / 7
     np.testing.assert_array_equal(np.loadtxt(write_table_csv(tmp_path / "w.csv", ["x", "y", "z"], table),
                                              delimiter=",", skiprows=1), table)  # fmt: skip
-
-
-def _seeded_table(rows: int) -> np.ndarray:
-    gen = np.random.default_rng(20261220)
-    table = gen.normal(size=(rows, 7)) * 10.0 ** gen.integers(-12, 12, size=(rows, 7))
-    table[::97, 3] = 0.0
-    table[::89, 5] = -0.0
-    return table
-
-
-def _written(tmp_path, name: str, table: np.ndarray, processes: int) -> bytes:
-    path = tmp_path / name
-    columns = [f"c{k}" for k in range(table.shape[1])]
-    write_csv_blocks(path, columns, lambda: (table[i : i + 50_000] for i in range(0, len(table), 50_000)), processes)
-    return path.read_bytes()
-
-
-def test_two_processes_write_the_same_bytes_as_one(tmp_path):
-    table = _seeded_table(3 * csv_table.PARALLEL_ROWS + 11)  # blocks of 50 000 rows, then a shorter one
-    one = _written(tmp_path, "one.csv", table, processes=1)
-    two = _written(tmp_path, "two.csv", table, processes=2)
-    assert two == one
-    lines = one.decode().splitlines()
-    assert len(lines) == len(table) + 1
-    np.testing.assert_array_equal(np.loadtxt(tmp_path / "two.csv", delimiter=",", skiprows=1), table)
-
-
-def test_a_failing_child_is_replaced_by_this_process(tmp_path, monkeypatch):
-    table = _seeded_table(csv_table.PARALLEL_ROWS + 1)
-    one = _written(tmp_path, "one.csv", table, processes=1)
-    monkeypatch.setattr(csv_table, "MAX_NUMBER_BYTES", 1)  # the child's text does not fit: it exits 1
-    assert _written(tmp_path, "two.csv", table, processes=2) == one

@@ -4,8 +4,7 @@ Usage: ``python tools/torques_stages.py [--repeat 5]``. The benchmark's profile 
 --only torques``: 60 s, 4 waypoints, 1 kHz, 60 001 rows) run in this process stage by stage, as
 ``cmd_torques`` runs it: the toolkit's imports, the robot, its collision model, the plan, the
 profile's rows (trajectory, batched RNEA, kinematics, peaks), the contact sweep, the CSV's
-formatting and writing (in two processes with ``--jobs`` 2 or more: this process's CPU, and the
-wall time); then a bare Python loop of ``pinocchio.rnea`` over as many states. CPU
+formatting and writing; then a bare Python loop of ``pinocchio.rnea`` over as many states. CPU
 time (``time.process_time``, every thread), the least of ``--repeat`` passes: on a loaded machine
 wall times say what the other processes left, CPU times what the work costs.
 """
@@ -45,7 +44,6 @@ def main() -> None:
     folder = Path(tempfile.mkdtemp())
     (folder / "w.csv").write_text(WAYPOINTS)
     stages: dict[str, list[float]] = {}
-    walls: list[float] = []  # the CSV's wall time: with two processes, the child's CPU is not this process's
 
     def tick(name: str, since: float) -> float:
         now = time.process_time()
@@ -71,14 +69,12 @@ def main() -> None:
         for block in blocks:
             sweep.feed(block[:, 0], block[:, columns])
         t = tick("contact sweep", t)
-        wall = time.perf_counter()
         with open(folder / "p.tmp", "wb", buffering=1 << 20) as handle:
-            writer = CsvTableWriter(handle, plan.columns, processes=min(2, args.jobs))
+            writer = CsvTableWriter(handle, plan.columns)
             for block in blocks:
                 writer.write(block)
         os.replace(folder / "p.tmp", folder / "p.csv")
         tick("CSV formatting, writing", t)
-        walls.append(time.perf_counter() - wall)
     rows = len(plan.t)
     data = robot.model.createData()
     gen = np.random.default_rng(0)
@@ -94,7 +90,6 @@ def main() -> None:
     for name, times in stages.items():
         total += min(times)
         print(f"{name:24s} {min(times) * 1e3:7.1f} ms")
-    print(f"the CSV's wall time (a forked child formats half of each large block): {min(walls) * 1e3:.1f} ms")
     print(f"sum of the toolkit's stages and imports: {total:.3f} s; the bare RNEA loop over {rows} states: "
           f"{min(loops):.3f} s (CPU, least of {args.repeat})")  # fmt: skip
 

@@ -368,7 +368,7 @@ def cmd_torques(args: argparse.Namespace) -> int:
         if args.out:
             from ..csv_table import write_csv_blocks
 
-            write_csv_blocks(args.out, plan.columns, blocks, processes=min(2, args.jobs))
+            write_csv_blocks(args.out, plan.columns, blocks)
         else:
             for _ in blocks():
                 pass
