@@ -21,7 +21,7 @@ def main() -> None:
 
     times: list[tuple[float, str]] = []
 
-    def run_tasks(tasks, jobs=None, meanwhile=None, desc="claims", then=None):
+    def run_tasks(tasks, jobs=None, meanwhile=None, then=None):
         out = []
         for what, function in ([meanwhile] if meanwhile is not None else []) + list(tasks):
             start = time.process_time()

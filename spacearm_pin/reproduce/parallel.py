@@ -77,7 +77,6 @@ def run_tasks(
     tasks: Sequence[tuple[str, Callable[[], Any]]],
     jobs: int | None = None,
     meanwhile: tuple[str, Callable[[], None]] | None = None,
-    desc: str = "claims",
     then: tuple[set[int], Callable[[dict[int, Any]], None]] | None = None,
 ) -> list[Any]:
     """Run independent tasks, in parallel where ``jobs`` allows, and return their results in order.
@@ -89,7 +88,6 @@ def run_tasks(
             1 runs the tasks here, one after the other.
         meanwhile: ``(what, function)`` run in this process while the workers run (before the
             tasks with ``jobs`` 1): work of its own, otherwise this process would only wait.
-        desc: what the progress bar counts.
         then: ``(indices, function)``: ``function(results)`` (index -> result) run in this process as
             soon as the tasks of ``indices`` have ended, while the others may still run (with ``jobs``
             1: after the last of them).
@@ -103,7 +101,7 @@ def run_tasks(
     """
     jobs = min(default_jobs() if jobs is None else max(1, int(jobs)), len(tasks))
     results: list[Any] = []
-    with progress.bar(total=len(tasks), desc=desc, unit="part") as advance:
+    with progress.bar(total=len(tasks), desc="claims", unit="part") as advance:
         if jobs <= 1:
             if meanwhile is not None:
                 progress.stage(meanwhile[0])
