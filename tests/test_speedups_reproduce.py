@@ -108,6 +108,30 @@ def test_an_error_with_data_in_a_worker_reaches_the_caller_whole():
     assert not set(_children(os.getpid())) - before
 
 
+def _disk_full():
+    import errno
+
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def test_an_os_error_in_a_worker_keeps_its_errno_and_message():
+    """Found by the full-disk test: rebuilt from its args alone it said "(28, 'No space left on device')"."""
+    import errno
+
+    for jobs in (1, 2):
+        with pytest.raises(OSError) as raised:
+            run_tasks([("a", lambda: 1), ("figures", _disk_full)], jobs=jobs)
+        assert raised.value.errno == errno.ENOSPC and raised.value.strerror == "No space left on device"
+
+
+def test_then_runs_once_its_tasks_are_in_with_any_number_of_workers():
+    for jobs in (1, 2):
+        seen: list[dict] = []
+        out = run_tasks([(f"part {k}", lambda k=k: k * k) for k in range(4)], jobs=jobs, then=({0, 2}, seen.append))
+        assert out == [0, 1, 4, 9] and len(seen) == 1
+        assert {0, 2} <= set(seen[0]) and seen[0][0] == 0 and seen[0][2] == 4
+
+
 def test_run_tasks_keeps_the_order_given_with_any_number_of_workers():
     before = set(_children(os.getpid()))  # children of earlier tests (a session fixture's server) are not ours
     tasks = [(f"part {k}", lambda k=k: (k, os.getpid(), _seeded(k))) for k in range(5)]

@@ -165,5 +165,9 @@ def render_png(found: dict[str, Any], path: Path) -> None:
         for line in lines:
             fig.text(0.03, y, f"${line}$", fontsize=13, va="top")
             y -= step
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    from ..atomic import write_atomic
+
+    try:  # as every figure: a temporary file renamed into place, an OSError said as an OutputError
+        write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
+    finally:
+        plt.close(fig)

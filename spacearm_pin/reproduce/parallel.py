@@ -58,10 +58,15 @@ class _Raised:
 
     def __init__(self, exc: Exception):
         self.kind, self.args, self.state = type(exc), exc.args, dict(vars(exc))
+        #: An OSError's errno, message and file live outside ``args`` and ``vars`` (a full disk's "No space left").
+        self.os_error = (exc.errno, exc.strerror, exc.filename) if isinstance(exc, OSError) else None
 
     def rebuild(self) -> Exception:
-        exc = self.kind.__new__(self.kind)
-        exc.args = self.args
+        if self.os_error is not None and self.os_error[0] is not None:
+            exc = self.kind(*self.os_error) if self.os_error[2] is not None else self.kind(*self.os_error[:2])
+        else:
+            exc = self.kind.__new__(self.kind)
+            exc.args = self.args
         vars(exc).update(self.state)
         return exc
 
