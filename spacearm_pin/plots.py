@@ -25,11 +25,12 @@ def _pyplot():
 def write_tight_png(fig: Any, target: str | Path, dpi: float, metadata: dict[str, str] | None = None) -> None:
     """``fig.savefig(target, format="png", dpi=dpi, bbox_inches="tight")`` with one draw instead of two.
 
-    Matplotlib draws a figure once to find its tight box and again to save it (half of the
-    reproduction's figure time). Here it is drawn once at ``dpi`` and the image cropped to the
-    box padded by ``savefig.pad_inches`` (the padding beyond the canvas in the figure's background
-    colour); the same picture but for sub-pixel antialiasing and a pixel more or less at the edges.
-    A box that leaves the canvas (an artist outside it) goes through ``savefig``.
+    Matplotlib draws a figure once to find its tight box and again to save it (a third of the
+    time of the reproduction's figures, measured on 8 of them). Here it is drawn once at ``dpi``
+    and the image cropped to the box padded by ``savefig.pad_inches`` (the padding beyond the
+    canvas in the figure's background colour): the same picture but for sub-pixel antialiasing
+    and a pixel more or less at the edges. A box that leaves the canvas (an artist outside it)
+    goes through ``savefig``.
 
     Args:
         fig: the figure (Agg canvas).
