@@ -71,19 +71,15 @@ def fixed_base_claim(
     shown: list[dict[str, Any]],
     found: dict[str, Any],
     tracking: dict[str, Any],
-    figures: list,
 ) -> dict[str, Any]:
-    """The fixed-base claim; its figure is appended to ``figures`` as ``(what, draw)``."""
+    """The fixed-base claim, its figure in ``folder`` and its motion appended to ``shown``."""
     found["tracked_inertial"] = tracking["tracked_inertial"]
     sweep = found["sweep"]
-    figures.append((
-        "the figure of the satellite-mass sweep",
-        lambda: plot_mass_sweep(
-            np.array(sweep["masses_kg"]), {name: sweep[name] for name in found["default"]},
-            folder / "fixed_base_sweep.png", "the fixed-base plans on a free satellite", tolerance=CAPTURE_TOLERANCE,
-            default=DEFAULT_SATELLITE_MASS,
-        ),
-    ))  # fmt: skip
+    plot_mass_sweep(
+        np.array(sweep["masses_kg"]), {name: sweep[name] for name in found["default"]},
+        folder / "fixed_base_sweep.png", "the fixed-base plans on a free satellite", tolerance=CAPTURE_TOLERANCE,
+        default=DEFAULT_SATELLITE_MASS,
+    )  # fmt: skip
     default = found["default"]
     name = FIXED_BASE_SHOWN
     t, q, base = tracking["rows"]

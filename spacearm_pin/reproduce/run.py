@@ -356,22 +356,17 @@ def run_claims(
         later["claims"], later["motions"], later["results"] = [], [], {}
         sweep, rotations = sweep_merged([done["even"], done["odd"]])
         shown = [m for key in ("sims", "inverse", "planners") for m in done[key][2]]
-        figures: list = []
         progress.stage("the fixed-base claim")
-        fixed = fixed_base_claim(later["claims"], work, later["motions"], sweep, done["tracking"], figures)
+        fixed = fixed_base_claim(later["claims"], work, later["motions"], sweep, done["tracking"])
         progress.stage("the contacts of every motion")
         contacts = contact_claim(later["claims"], robot, shown + later["motions"], done["sims"][0][1])
         progress.stage("the claim that the satellite can be spared")
         rows = {r["label"]: r["peak_torque_per_joint_Nm"] for r in done["planners"][0]["comparison"]}
         torques = {"sec. 2.2 quintic": done["inverse"][0]["quintic"]["peak_torque_Nm"], **rows}
         spared = spared_claim(
-            later["claims"], later["motions"], work, done["flight"], fixed, rotations, torques, document["generator"],
-            figures,
-        )  # fmt: skip
+            later["claims"], later["motions"], work, done["flight"], fixed, rotations, torques, document["generator"]
+        )
         later["results"] = {"fixed_base": fixed, "contacts": contacts, "spared": spared}
-        for what, draw in figures:
-            progress.stage(what)
-            draw()
 
     needed = {keys.index(key) for key in keys if key not in ("eq7", "dynamics")}
     done = dict(zip(keys, run_tasks(list(tasks.values()), jobs, meanwhile, then=(needed, after)), strict=True))

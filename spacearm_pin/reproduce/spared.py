@@ -101,7 +101,6 @@ def spared_claim(
     rotations: dict[str, tuple[np.ndarray, np.ndarray]],
     paper_torques: dict[str, list[float]],
     generator: dict[str, Any],
-    figures: list | None = None,
 ) -> dict[str, Any]:
     """Add the claim, draw :data:`ROTATION_FIGURE` and add our plan's 3-D scene to ``motions``.
 
@@ -115,8 +114,6 @@ def spared_claim(
             default satellite (the fixed-base check's own series).
         paper_torques: per paper plan, the peak torque of each joint [N m] of its fixed-base plan.
         generator: what produced the stored plan (the file's ``generator``), for the report.
-        figures: when given, the figure is appended to it as ``(what, draw)`` instead of drawn here
-            (the caller draws several at once).
 
     Returns:
         The claim's numbers, JSON-ready.
@@ -140,17 +137,10 @@ def spared_claim(
     numbers = {"ours": ours, "paper": paper, "bound_deg": bound, "share_of_paper": SHARE_OF_PAPER,
                "plan_file_generator": generator}  # fmt: skip
     series = flight["series"]
-
-    def draw() -> None:
-        plot_spared_rotation(
-            {name: rotations[name] for name in PAPER_PLANS}, paper, (series["t"], series["rotation_rad"]), ours, bound,
-            folder / ROTATION_FIGURE,
-        )  # fmt: skip
-
-    if figures is None:
-        draw()
-    else:
-        figures.append(("the figure of the satellite's rotation", draw))
+    plot_spared_rotation(
+        {name: rotations[name] for name in PAPER_PLANS}, paper, (series["t"], series["rotation_rad"]), ours, bound,
+        folder / ROTATION_FIGURE,
+    )  # fmt: skip
     parts = "; ".join(
         f"{name}: {p['largest_rotation_deg']:.3g} deg, miss {p['miss_m'] * 1e3:.3g} mm, peak torques "
         f"{', '.join(f'{x:.4g}' for x in p['peak_torques'])} N m"
