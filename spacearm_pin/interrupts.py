@@ -55,16 +55,12 @@ def interrupt_signal(exc: KeyboardInterrupt) -> int:
 
 #: Signals received inside :func:`termination_signals` and not yet dealt with (see :func:`pending_interrupt`).
 _received: list[int] = []
-#: One entry per :func:`termination_signals` block being run (main thread).
-_inside: list[bool] = []
-
-
-#: The process whose :func:`termination_signals` block installed the handlers.
-_owner: list[int] = []
+#: One entry per :func:`termination_signals` block being run (main thread): the process that runs it.
+_inside: list[int] = []
 
 
 def _raise_terminated(signum: int, frame: FrameType | None) -> None:
-    if _owner and os.getpid() != _owner[-1]:  # a forked child before it set its own handlers: end quietly
+    if _inside and os.getpid() != _inside[-1]:  # a forked child before it set its own handlers: end quietly
         os._exit(128 + signum)
     _received.append(signum)
     raise Terminated(signum)
@@ -131,12 +127,10 @@ def termination_signals() -> Iterator[None]:
         yield
         return
     previous = _swap_handlers(_raise_terminated)
-    _inside.append(True)
-    _owner.append(os.getpid())
+    _inside.append(os.getpid())
     try:
         yield
     finally:
-        _owner.pop()
         _inside.pop()
         _restore_handlers(previous)
 

@@ -51,6 +51,13 @@ class _Joint:
     inertia: np.ndarray  # its rotational inertia [kg m^2] about the CoM, joint axes (3, 3)
 
 
+def _motion_subspace(joint: pin.JointModel, q0: np.ndarray) -> np.ndarray:
+    """A one-DOF joint's motion subspace in its own frame (linear then angular), shape (6,)."""
+    data = joint.createData()
+    joint.calc(data, q0)
+    return np.asarray(data.S, dtype=float).reshape(6)
+
+
 def _skew(w: np.ndarray) -> np.ndarray:
     """``[w]x`` of a 3-vector, shape (3, 3)."""
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
@@ -75,9 +82,7 @@ class BatchCrba:
         joints = []
         for j in range(2, model.njoints):
             jm = model.joints[j]
-            jd = jm.createData()
-            jm.calc(jd, q0)
-            s = np.asarray(jd.S, dtype=float).reshape(6)
+            s = _motion_subspace(jm, q0)
             revolute = bool(np.linalg.norm(s[:3]) <= AXIS_TOL)
             placement, body = model.jointPlacements[j], model.inertias[j]
             joints.append(
@@ -110,9 +115,7 @@ class BatchCrba:
             jm = model.joints[j]
             if jm.nv != 1 or jm.nq not in (1, 2) or "Mimic" in jm.shortname():
                 return False
-            jd = jm.createData()
-            jm.calc(jd, q0)
-            s = np.asarray(jd.S, dtype=float).reshape(6)
+            s = _motion_subspace(jm, q0)
             linear, angular = np.linalg.norm(s[:3]), np.linalg.norm(s[3:])
             if not (
                 (linear <= AXIS_TOL and abs(angular - 1) <= AXIS_TOL)

@@ -87,7 +87,7 @@ def _half_steps(grid: np.ndarray, rate: Callable[[np.ndarray], np.ndarray]) -> t
     from .floating_motion import quaternion_product
 
     h = np.diff(grid)
-    start, half = grid[:-1], 0.5 * np.diff(grid)
+    start, half = grid[:-1], 0.5 * h
     centres = (start + half, start + 0.5 * half, start + 1.5 * half)  # the whole step, its two halves
     widths = (h, half, half)
     nodes = np.concatenate([c + s * _GAUSS * w for c, w in zip(centres, widths, strict=True) for s in (-1, 1)])
