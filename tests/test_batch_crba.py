@@ -15,9 +15,9 @@ import pinocchio as pin
 import pytest
 
 from spacearm_pin.exceptions import InertiaWarning
-from spacearm_pin.model.batch_crba import BatchCrba
+from spacearm_pin.model.batch_crba import BatchCrba, CrbaBlocks
 from spacearm_pin.model.floating import load_floating_robot
-from spacearm_pin.model.floating_inverse import ReducedInverseDynamics
+from spacearm_pin.model.floating_inverse import ReducedInverseDynamics, solve_base_inertia, symmetric_inverses
 from spacearm_pin.model.robots import find_robot_urdf
 
 #: Agreement with Pinocchio, relative to the largest entry of each state's matrix.
@@ -49,9 +49,8 @@ def test_batched_crba_equals_pinocchio_state_by_state(name):
     assert BatchCrba.supports(model)
     rng = np.random.default_rng(SEED)
     q_full = _random_configurations(model, 40, rng)
-    mass, composite = BatchCrba(model)(q_full, composite=True)
-    assert composite is not None
-    masses, skew, inertias = composite
+    blocks = BatchCrba(model)(q_full, exact=True)
+    mass, masses, centres, inertias = blocks.matrices(), blocks.mass, blocks.centre.T, blocks.inertia_centre
     for s, q in enumerate(q_full):
         reference = pin.crba(model, data, q)
         reference = np.triu(reference) + np.triu(reference, 1).T
@@ -59,10 +58,8 @@ def test_batched_crba_equals_pinocchio_state_by_state(name):
         assert worst <= MATRIX_RTOL * np.max(np.abs(reference)), (name, SEED, s, q.tolist(), worst)
         system = data.Ycrb[1]
         assert masses[s] == pytest.approx(system.mass, rel=1e-14)
-        np.testing.assert_allclose(
-            skew[s], pin.skew(system.lever), rtol=0, atol=1e-13 * max(1.0, np.abs(system.lever).max())
-        )
-        np.testing.assert_allclose(inertias[s], system.inertia, rtol=0, atol=1e-13 * np.abs(system.inertia).max())
+        np.testing.assert_allclose(centres[s], system.lever, rtol=0, atol=1e-13 * max(1.0, np.abs(system.lever).max()))
+        np.testing.assert_allclose(inertias[:, :, s], system.inertia, rtol=0, atol=1e-13 * np.abs(system.inertia).max())
 
 
 def test_the_base_pose_is_ignored():
@@ -72,7 +69,7 @@ def test_the_base_pose_is_ignored():
     moved[:, :3] = [1.0, -2.0, 3.0]
     moved[:, 3:7] = [0.5, 0.5, 0.5, 0.5]
     batch = BatchCrba(robot.model)
-    np.testing.assert_array_equal(batch(q_full)[0], batch(moved)[0])
+    np.testing.assert_array_equal(batch(q_full).matrices(), batch(moved).matrices())
 
 
 def test_other_joints_are_not_supported():
@@ -134,7 +131,7 @@ def test_every_robot_of_example_robot_data_on_a_satellite():
             unsupported.append(name)
             continue
         q_full = _random_configurations(model, 6, rng)
-        mass, _ = BatchCrba(model)(q_full)
+        mass = BatchCrba(model)(q_full).matrices()
         for s, q in enumerate(q_full):
             reference = pin.crba(model, data, q)
             reference = np.triu(reference) + np.triu(reference, 1).T
@@ -142,3 +139,35 @@ def test_every_robot_of_example_robot_data_on_a_satellite():
             assert worst <= MATRIX_RTOL * np.max(np.abs(reference)), (name, SEED, s, worst)
         checked.append(name)
     assert len(checked) >= 30, (checked, unsupported)
+
+
+@pytest.mark.parametrize("name", [None, "panda"])
+def test_blocks_of_pinocchio_matrices_are_the_batchs(name):
+    """``CrbaBlocks.from_matrices`` (the state-by-state fallback) reads the same blocks the batch computes."""
+    robot = _floating(name)
+    model, data = robot.model, robot.model.createData()
+    q_full = _random_configurations(model, 30, np.random.default_rng(SEED + 1))
+    batch = BatchCrba(model)(q_full)
+    matrices = np.array([pin.crba(model, data, q) for q in q_full])  # upper triangles only
+    read = CrbaBlocks.from_matrices(matrices)
+    for field in ("h_bm", "h_mm", "mass", "first_moment", "inertia_origin", "centre", "inertia_centre"):
+        want = getattr(batch, field)
+        np.testing.assert_allclose(getattr(read, field), want, rtol=0, atol=1e-13 * np.abs(want).max(), err_msg=field)
+    symmetric = np.triu(matrices) + np.swapaxes(np.triu(matrices, 1), 1, 2)
+    np.testing.assert_array_equal(read.matrices(), symmetric)
+
+
+def test_the_base_solve_is_numpys_solve():
+    """``solve_base_inertia`` (closed form from the composite) against ``numpy.linalg.solve`` on ``H_b``."""
+    robot = _floating("panda")
+    rng = np.random.default_rng(SEED + 2)
+    q_full = _random_configurations(robot.model, 50, rng)
+    blocks = BatchCrba(robot.model)(q_full)
+    h_b = blocks.matrices()[:, :6, :6]
+    k = symmetric_inverses(blocks.inertia_centre)
+    for shape in ((6, 50), (6, 4, 50)):
+        force = rng.normal(size=shape)
+        got = solve_base_inertia(blocks, k, force)
+        flat = force.reshape(6, -1, 50)
+        want = np.stack([np.linalg.solve(h_b[s], flat[:, :, s]) for s in range(50)], axis=-1).reshape(shape)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-11 * np.abs(want).max(), err_msg=f"seed {SEED + 2}")

@@ -14,9 +14,11 @@ composite inertia of the subtree of ``j`` about the base origin is ``(m, h = m c
 
     H_b = I_tree(1),   H_bj = I_tree(j) S_j,   H_ij = S_i . I_tree(j) S_j  (i ancestor of j or j).
 
-The system's composite about its own centre of mass ``(M, C, I_C)`` is summed body by body
-about ``C`` (no cancellation: see :data:`~.floating_inverse.CANCELLATION_RATIO`). Tested
-against ``pinocchio.crba`` on the robots of example-robot-data (``tests/test_batch_crba.py``).
+The blocks come states last (:class:`CrbaBlocks`, each entry a contiguous row over the states,
+which is what the reduced dynamics consume); the system's composite about its own centre of mass
+``(M, C, I_C)`` is summed body by body about ``C`` when asked (no cancellation: see
+:data:`~.floating_inverse.CANCELLATION_RATIO`). Tested against ``pinocchio.crba`` on the robots of
+example-robot-data (``tests/test_batch_crba.py``).
 """
 
 from __future__ import annotations
@@ -27,9 +29,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-#: The entries above the diagonal of ``[c]x``: ``(row, column) -> sign`` of ``c[_SKEW_INDEX]``.
-_SKEW_ENTRIES = {(0, 1): -1.0, (0, 2): 1.0, (1, 2): -1.0}
-_SKEW_INDEX = {(0, 1): 2, (0, 2): 1, (1, 2): 0}
+from .floating import BASE_NV
+
 #: |S| components below this are zero when a joint is classified revolute or prismatic.
 AXIS_TOL = 1e-12
 
@@ -124,21 +125,17 @@ class BatchCrba:
                 return False
         return True
 
-    def __call__(
-        self, q_full: np.ndarray, composite: bool = False
-    ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
-        """Mass matrices and the system's composite, for N configurations at the identity base pose.
+    def __call__(self, q_full: np.ndarray, exact: bool = False) -> CrbaBlocks:
+        """The CRBA's blocks and the system's composite for N configurations at the identity base pose.
 
         Args:
             q_full: Pinocchio configurations, shape (N, nq); the free flyer's 7 numbers are
                 ignored (taken as the identity pose).
-            composite: also return the system's composite about its centre of mass.
+            exact: sum the composite about the system's centre of mass body by body (no
+                cancellation), rather than reading it from ``H_b`` (see :class:`CrbaBlocks`).
 
         Returns:
-            ``mass``: joint-space inertia matrices (symmetric, both triangles), shape (N, nv, nv);
-            with ``composite``, ``(masses, skew, inertias)``: the system's mass [kg], shape (N,),
-            ``[C]x`` of its centre of mass ``C`` [m] in the base frame, shape (N, 3, 3), and its
-            rotational inertia about ``C`` [kg m^2], base axes, shape (N, 3, 3); else ``None``.
+            The :class:`CrbaBlocks`, states last.
         """
         q_full = np.atleast_2d(np.asarray(q_full, dtype=float))
         n = len(q_full)
@@ -167,7 +164,7 @@ class BatchCrba:
                 k = _skew(joint.axis)
                 r_body = r_joint + sin * np.matmul(k.T, r_joint) + (1.0 - cos) * np.matmul((k @ k).T, r_joint)
                 p_body = p_joint
-                subspaces.append((_cross(p_joint, axis), axis))
+                subspaces.append((cross3(p_joint, axis), axis))
             else:
                 r_body = r_joint
                 p_body = p_joint + q_full[:, joint.idx_q] * axis
@@ -183,43 +180,105 @@ class BatchCrba:
             parent = self._joints[b - 1].parent
             for slot in range(3):
                 tree[parent][slot] = tree[parent][slot] + tree[b][slot]
-        mass = np.zeros((n, self.nv, self.nv))  # states first, as Pinocchio's crba state by state
-        m, h, i_o = tree[0]
-        mass[:, 0, 0] = mass[:, 1, 1] = mass[:, 2, 2] = m
-        for (i, j), sign in _SKEW_ENTRIES.items():  # H_b = [[m I, -[h]x], [[h]x, I_O]]
-            entry = sign * h[_SKEW_INDEX[i, j]]  # [h]x[i, j]; [h]x[j, i] = -entry
-            mass[:, i, 3 + j] = mass[:, 3 + j, i] = -entry
-            mass[:, j, 3 + i] = mass[:, 3 + i, j] = entry
-        for i in range(3):
-            for j in range(3):
-                mass[:, 3 + i, 3 + j] = i_o[i, j]
-        forces = []
-        for b, joint in enumerate(self._joints, start=1):
-            m, h, i_o = tree[b]
-            v, w = subspaces[b - 1]
-            force = np.concatenate([m * v - _cross(h, w), _cross(h, v) + np.einsum("ijn,jn->in", i_o, w)])
-            forces.append(force)
-            mass[:, :6, joint.idx_v] = mass[:, joint.idx_v, :6] = force.T
-        for b, joint in enumerate(self._joints):  # H_ij = S_i . F_j for i an ancestor of j, or j (else 0)
-            force = forces[b]
+        n_joints = len(self._joints)
+        columns = [joint.idx_v - BASE_NV for joint in self._joints]
+        h_bm = np.empty((BASE_NV, n_joints, n))
+        for b in range(n_joints):  # H_bj = I_tree(j) S_j
+            m, h, i_o = tree[b + 1]
+            v, w = subspaces[b]
+            h_bm[:3, columns[b]] = m * v - cross3(h, w)
+            h_bm[3:, columns[b]] = cross3(h, v) + np.einsum("ijn,jn->in", i_o, w)
+        h_mm = np.zeros((n_joints, n_joints, n))
+        for b in range(n_joints):  # H_ij = S_i . F_j for i an ancestor of j, or j (else 0)
+            force = h_bm[:, columns[b]]
             for c in (b, *self._ancestors[b]):
                 v, w = subspaces[c]
-                other = self._joints[c].idx_v
                 value = np.einsum("in,in->n", v, force[:3]) + np.einsum("in,in->n", w, force[3:])
-                mass[:, other, joint.idx_v] = mass[:, joint.idx_v, other] = value
-        if not composite:
-            return mass, None
-        total = float(sum(m for m, _, _ in bodies))
-        centre: np.ndarray = np.sum([m * c for m, c, _ in bodies], axis=0) / total
-        inertia_c: np.ndarray = np.sum([i + m * _shift(c - centre) for m, c, i in bodies], axis=0)  # no m |C|^2 loss
-        skew = np.zeros((n, 3, 3))
-        for (i, j), sign in _SKEW_ENTRIES.items():
-            skew[:, i, j], skew[:, j, i] = sign * centre[_SKEW_INDEX[i, j]], -sign * centre[_SKEW_INDEX[i, j]]
-        return mass, (np.full(n, total), skew, np.ascontiguousarray(np.moveaxis(inertia_c, 2, 0)))
+                h_mm[columns[c], columns[b]] = h_mm[columns[b], columns[c]] = value
+        total, first_moment, inertia_origin = tree[0]
+        centre = first_moment / total
+        if exact:  # about C body by body: no m |C|^2 loss
+            inertia_centre = np.sum([i + m * _shift(c - centre) for m, c, i in bodies], axis=0)
+        else:
+            inertia_centre = inertia_origin - total * _shift(centre)
+        return CrbaBlocks(h_bm, h_mm, np.full(n, float(total)), first_moment, inertia_origin, centre, inertia_centre)
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a x b`` of N vector pairs, each (3, N)."""
+@dataclass(frozen=True)
+class CrbaBlocks:
+    """The joint-space inertia matrix of N states in blocks, states last (see :mod:`.batch_crba`).
+
+    ``M = [[H_b, H_bm], [H_bm^T, H_mm]]`` with ``H_b = [[m I, -[h]x], [[h]x, I_O]]`` (base twist
+    in base_link axes at its origin first, then the n joint rates).
+
+    Attributes:
+        h_bm: ``H_bm`` [kg m, kg m^2 or kg], shape (6, n, N).
+        h_mm: ``H_mm`` [SI], both triangles, shape (n, n, N).
+        mass: the system's mass [kg], shape (N,).
+        first_moment: ``h = m C`` [kg m] in the base frame, shape (3, N).
+        inertia_origin: ``I_O``, the rotational inertia about base_link's origin [kg m^2], base
+            axes, shape (3, 3, N).
+        centre: the system's centre of mass ``C`` [m] in the base frame, shape (3, N).
+        inertia_centre: its rotational inertia about ``C`` [kg m^2], base axes, shape (3, 3, N):
+            summed about ``C`` (``exact``) or ``I_O - m (|C|^2 I - C C^T)``, which loses about
+            ``eps m |C|^2 / lambda_min(I_C)`` relative.
+    """
+
+    h_bm: np.ndarray
+    h_mm: np.ndarray
+    mass: np.ndarray
+    first_moment: np.ndarray
+    inertia_origin: np.ndarray
+    centre: np.ndarray
+    inertia_centre: np.ndarray
+
+    @classmethod
+    def from_matrices(cls, matrices: np.ndarray, composite: tuple[np.ndarray, ...] | None = None) -> CrbaBlocks:
+        """The blocks of Pinocchio's ``crba`` matrices (N, nv, nv; at least the upper triangles).
+
+        Args:
+            matrices: the CRBA of every state at the identity base pose.
+            composite: ``(mass (N,), centre (N, 3), inertia (N, 3, 3))`` of ``data.Ycrb[1]`` per
+                state (no cancellation), else read from ``H_b``.
+        """
+        nv = matrices.shape[1]
+        index = np.arange(nv)
+        upper = matrices[:, np.minimum.outer(index, index), np.maximum.outer(index, index)]  # both triangles
+        full = np.moveaxis(upper, 0, -1)  # (nv, nv, N)
+        mass = np.ascontiguousarray(full[0, 0])
+        skew = full[3:6, 0:3]  # [h]x
+        first_moment = np.stack([skew[2, 1], skew[0, 2], skew[1, 0]])
+        inertia_origin = np.ascontiguousarray(full[3:6, 3:6])
+        if composite is None:
+            centre = first_moment / mass
+            inertia_centre = inertia_origin - mass * _shift(centre)
+        else:
+            centre, inertia_centre = composite[1].T.copy(), np.moveaxis(composite[2], 0, -1).copy()
+        h_bm, h_mm = np.ascontiguousarray(full[:BASE_NV, BASE_NV:]), np.ascontiguousarray(full[BASE_NV:, BASE_NV:])
+        return cls(h_bm, h_mm, mass, first_moment, inertia_origin, centre, inertia_centre)
+
+    def matrices(self) -> np.ndarray:
+        """The full joint-space inertia matrices, both triangles, shape (N, nv, nv) (Pinocchio's layout)."""
+        n_joints, n = self.h_mm.shape[1:]
+        out = np.zeros((BASE_NV + n_joints, BASE_NV + n_joints, n))
+        out[0, 0] = out[1, 1] = out[2, 2] = self.mass
+        out[3:6, 3:6] = self.inertia_origin
+        skew = _skew_stack(self.first_moment)
+        out[3:6, 0:3], out[0:3, 3:6] = skew, -skew
+        out[:BASE_NV, BASE_NV:] = self.h_bm
+        out[BASE_NV:, :BASE_NV] = np.swapaxes(self.h_bm, 0, 1)
+        out[BASE_NV:, BASE_NV:] = self.h_mm
+        return np.moveaxis(out, -1, 0)
+
+
+def _skew_stack(c: np.ndarray) -> np.ndarray:
+    """``[c]x`` of N vectors (3, N), shape (3, 3, N)."""
+    zero = np.zeros_like(c[0])
+    return np.array([[zero, -c[2], c[1]], [c[2], zero, -c[0]], [-c[1], c[0], zero]])
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` along the first axis of broadcastable arrays (3, ...): N vector pairs, each (3, N)."""
     return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 

@@ -24,31 +24,46 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .batch_crba import BatchCrba
+from .batch_crba import BatchCrba, CrbaBlocks, cross3
 from .floating import BASE_NV, FloatingRobot
-from .floating_dynamics import spatial_inertia_inverse
 from .floating_state import full_configuration
 
 #: Above this ``m |c|^2 / lambda_min(I_C)`` of the whole system (its mass, its CoM's distance from
-#: base_link's origin, its smallest principal moment), ``H_b^-1`` is built from Pinocchio's composite
-#: inertia (mass, CoM, ``I_C``) state by state: recovering ``I_C`` from ``H_b`` loses about
-#: ``eps`` times this ratio (2e-12 relative at the limit).
+#: base_link's origin, its smallest principal moment), ``I_C`` is summed about the CoM body by body
+#: (the batch) or read from Pinocchio's composite (``data.Ycrb[1]``) state by state: recovering it
+#: from ``H_b`` loses about ``eps`` times this ratio (2e-12 relative at the limit).
 CANCELLATION_RATIO = 1e4
 #: States per chunk of :meth:`ReducedInverseDynamics.solve` (bounds the memory of the CRBA blocks).
 CHUNK = 2048
 #: Chunks whose CRBA blocks are kept (:meth:`ReducedInverseDynamics._blocks`): a block of 16 384 rows.
 CACHED_CHUNKS = 8
-#: Row and column indices that read a symmetric 3x3 matrix from its upper triangle.
-_UPPER_ROW = np.minimum.outer(np.arange(3), np.arange(3))
-_UPPER_COL = np.maximum.outer(np.arange(3), np.arange(3))
 
 
-def _reduced_inertia(mass: np.ndarray, solved: np.ndarray) -> np.ndarray:
-    """``H* = H_mm - H_bm^T S`` (N, n, n) from CRBA matrices (N, nv, nv; upper triangles) and ``S = H_b^-1 H_bm``."""
-    n = mass.shape[1] - BASE_NV
-    row, col = np.minimum.outer(np.arange(n), np.arange(n)), np.maximum.outer(np.arange(n), np.arange(n))
-    h_mm = mass[:, BASE_NV + row, BASE_NV + col]  # CRBA fills the upper triangle: read it both ways
-    return h_mm - np.swapaxes(mass[:, :BASE_NV, BASE_NV:], 1, 2) @ solved
+def symmetric_inverses(inertia: np.ndarray) -> np.ndarray:
+    """Inverses of N symmetric positive-definite 3x3 matrices (3, 3, N) by their adjugates, shape (3, 3, N)."""
+    rows = inertia[0], inertia[1], inertia[2]
+    adjugate = np.stack([cross3(rows[1], rows[2]), cross3(rows[2], rows[0]), cross3(rows[0], rows[1])])
+    return adjugate / np.einsum("in,in->n", rows[0], adjugate[0])
+
+
+def solve_base_inertia(blocks: CrbaBlocks, k: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """``H_b^-1 f`` for N spatial forces (or stacks of them), states last, from the system's composite.
+
+    With ``f = (f_lin, f_ang)`` about base_link's origin: ``omega = I_C^-1 (f_ang - C x f_lin)``,
+    ``v = f_lin / m + C x omega`` (no 6x6 matrix is built; no cancellation beyond ``I_C``'s own).
+
+    Args:
+        blocks: the states' :class:`~.batch_crba.CrbaBlocks` (mass, centre of mass ``C``).
+        k: ``I_C^-1`` [1/(kg m^2)], shape (3, 3, N).
+        force: forces [N, N m] (or momenta), base axes, shape (6, N) or (6, M, N).
+
+    Returns:
+        The twists (or accelerations), linear then angular, the shape of ``force``.
+    """
+    centre = blocks.centre.reshape((3,) + (1,) * (force.ndim - 2) + blocks.centre.shape[1:])
+    linear = force[:3]
+    omega = np.einsum("ijn,j...n->i...n", k, force[3:] - cross3(centre, linear))
+    return np.concatenate([linear / blocks.mass + cross3(centre, omega), omega])
 
 
 @dataclass(frozen=True)
@@ -90,7 +105,7 @@ class ReducedInverseDynamics:
         self.exact = not ratio < CANCELLATION_RATIO
         #: The last chunks' CRBA blocks by configuration (the torques and the base's reaction of one
         #: block of rows ask for the same states): at most :data:`CACHED_CHUNKS`.
-        self._cache: dict[bytes, tuple[np.ndarray, ...]] = {}
+        self._cache: dict[bytes, tuple[Any, ...]] = {}
         #: The CRBA over a chunk of states at once (one-DOF revolute and prismatic joints), else ``None``:
         #: Pinocchio's ``crba`` state by state.
         self._batch = BatchCrba(robot.model) if BatchCrba.supports(robot.model) else None
@@ -107,58 +122,36 @@ class ReducedInverseDynamics:
             The :class:`ReducedDynamics`.
         """
         q, qd, qdd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
-        parts = [
-            self._solve_chunk(q[i : i + CHUNK], qd[i : i + CHUNK], qdd[i : i + CHUNK]) for i in range(0, len(q), CHUNK)
-        ]
+        parts = []
+        for i in range(0, len(q), CHUNK):
+            part = slice(i, i + CHUNK)
+            blocks, tau, v_b, f_b = self._solve_chunk(q[part], qd[part], qdd[part])
+            parts.append((tau.T, v_b.T, -solve_base_inertia(blocks[1], blocks[2], f_b).T))
         if not parts:
             empty = np.zeros((0, BASE_NV))
             return ReducedDynamics(np.zeros((0, self.robot.n)), empty, empty)
         return ReducedDynamics(*(np.concatenate(x) for x in zip(*parts, strict=True)))
 
-    def _solve_chunk(
-        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, with_inertia: bool = False
-    ) -> tuple[Any, ...]:
-        """``(tau, v_b, a_b)``; with ``with_inertia``, ``(tau, v_b, None, H*)`` (H* of shape (N, n, n)).
+    def _solve_chunk(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tuple[Any, ...]:
+        """``(blocks, tau, v_b, f_b)`` of a chunk, states last: (n, N), (6, N) and the RNEA's base rows (6, N).
 
-        With ``S = H_b^-1 H_bm`` (N, 6, n): ``v_b = -S qd``, ``a_b = -H_b^-1 f_b``,
-        ``tau = f_m - S^T f_b`` (``H_b`` is symmetric) and ``H* = H_mm - H_bm^T S``.
+        With ``S = H_b^-1 H_bm`` (6, n, N): ``v_b = -S qd``, ``f = RNEA(q, [v_b, qd], [0, qdd])``,
+        ``tau = f_m - S^T f_b`` (``H_b`` is symmetric); the base acceleration is ``-H_b^-1 f_b``.
         """
-        prepared = self._prepare_chunk(q, qd, qdd)
-        return self._finish_chunk(prepared, self._rnea_chunk(prepared), with_inertia)
-
-    def _prepare_chunk(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tuple[np.ndarray, ...]:
-        """The CRBA blocks of a chunk and the RNEA's inputs: ``(mass, h_b_inv, S, v_b, q_full^T, v^T, a^T)``."""
-        return self._inputs(self._blocks(q), qd, qdd)
-
-    @staticmethod
-    def _inputs(blocks: tuple[np.ndarray, ...], qd: np.ndarray, qdd: np.ndarray) -> tuple[np.ndarray, ...]:
-        q_full, mass, h_b_inv, solved = blocks
-        n_states, nv = mass.shape[:2]
-        v_b = -np.einsum("nij,nj->ni", solved, qd)
-        v_full = np.ascontiguousarray(np.concatenate([v_b, qd], axis=1).T)
-        a_full = np.zeros((nv, n_states))
+        blocks = self._blocks(q)
+        q_t, solved = blocks[0], blocks[3]
+        qd_t = qd.T
+        v_b = -np.einsum("ijn,jn->in", solved, qd_t)
+        v_full = np.concatenate([v_b, qd_t])
+        a_full = np.zeros_like(v_full)
         a_full[BASE_NV:] = qdd.T
-        return mass, h_b_inv, solved, v_b, np.ascontiguousarray(q_full.T), v_full, a_full
-
-    def _rnea_chunk(self, prepared: tuple[np.ndarray, ...]) -> np.ndarray:
-        """The full system's RNEA at the prepared states, shape (nv, N) (Pinocchio releases the GIL)."""
-        q_t, v_full, a_full = prepared[4:]
         forces = np.empty_like(a_full)
-        pin.rneaInParallel(self.jobs, self.pool, q_t, v_full, a_full, forces)
-        return forces
+        pin.rneaInParallel(self.jobs, self.pool, q_t, v_full, a_full, forces)  # releases the GIL
+        f_b = forces[:BASE_NV]
+        return blocks, forces[BASE_NV:] - np.einsum("kjn,kn->jn", solved, f_b), v_b, f_b
 
-    def _finish_chunk(
-        self, prepared: tuple[np.ndarray, ...], forces: np.ndarray, with_inertia: bool
-    ) -> tuple[Any, ...]:
-        mass, h_b_inv, solved, v_b = prepared[:4]
-        f_b = forces[:BASE_NV].T
-        tau = forces[BASE_NV:].T - np.einsum("nij,ni->nj", solved, f_b)
-        if not with_inertia:
-            return tau, v_b, -np.einsum("nij,nj->ni", h_b_inv, f_b)
-        return tau, v_b, None, _reduced_inertia(mass, solved)
-
-    def _blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Full configurations (N, nq), CRBA matrices (N, nv, nv; upper triangles), ``H_b^-1``, ``H_b^-1 H_bm``.
+    def _blocks(self, q: np.ndarray) -> tuple[Any, ...]:
+        """``(q_full^T (nq, N), CrbaBlocks, I_C^-1 (3, 3, N), S = H_b^-1 H_bm (6, n, N))``, states last.
 
         Computed once per chunk of configurations: a second call with the same ``q`` (the base's
         reaction after the torques of the same rows) returns the same arrays (read-only).
@@ -167,51 +160,39 @@ class ReducedInverseDynamics:
         found = self._cache.get(key)
         if found is None:
             found = self._compute_blocks(q)
-            for array in found:
+            for array in (found[0], *vars(found[1]).values(), *found[2:]):
                 array.flags.writeable = False
             if len(self._cache) >= CACHED_CHUNKS:
                 del self._cache[next(iter(self._cache))]  # the oldest
             self._cache[key] = found
         return found
 
-    def _compute_blocks(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        return self._blocks_from(*self._crba_matrices(q))
+    def _compute_blocks(self, q: np.ndarray) -> tuple[Any, ...]:
+        q_full = full_configuration(self.robot, q)
+        blocks = self._crba_blocks(q_full)
+        k = symmetric_inverses(blocks.inertia_centre)
+        return np.ascontiguousarray(q_full.T), blocks, k, solve_base_inertia(blocks, k, blocks.h_bm)
 
-    def _crba_matrices(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _crba_blocks(self, q_full: np.ndarray) -> CrbaBlocks:
         """The CRBA of every state: batched (:class:`~.batch_crba.BatchCrba`), else one Pinocchio call per state.
 
-        Returns:
-            Full configurations (N, nq), CRBA matrices (N, nv, nv; at least the upper triangles),
-            and with :attr:`exact` the composite's masses (N,), ``[c]x`` (N, 3, 3) and ``I_C`` (N, 3, 3).
+        With :attr:`exact` the system's composite about its centre of mass comes from the bodies
+        (the batch) or Pinocchio's ``data.Ycrb[1]``, not from ``H_b``.
         """
-        q_full = full_configuration(self.robot, q)
         if self._batch is not None:
-            mass, composite = self._batch(q_full, composite=self.exact)
-            return (q_full, mass) if composite is None else (q_full, mass, *composite)
+            return self._batch(q_full, exact=self.exact)
         model, data, crba = self.robot.model, self._data, pin.crba
         mass = np.empty((len(q_full), model.nv, model.nv))
-        if self.exact:  # the composite Pinocchio keeps (mass, CoM, I_C): slower, no cancellation
-            masses, skew, inertias = np.empty(len(q_full)), np.empty((len(q_full), 3, 3)), np.empty((len(q_full), 3, 3))
+        if not self.exact:
             for i, qf in enumerate(q_full):
                 mass[i] = crba(model, data, qf)
-                system = data.Ycrb[1]
-                masses[i], skew[i], inertias[i] = system.mass, pin.skew(system.lever), system.inertia
-            return q_full, mass, masses, skew, inertias
-        for i, qf in enumerate(q_full):
+            return CrbaBlocks.from_matrices(mass)
+        masses, centres, inertias = np.empty(len(q_full)), np.empty((len(q_full), 3)), np.empty((len(q_full), 3, 3))
+        for i, qf in enumerate(q_full):  # the composite Pinocchio keeps (mass, CoM, I_C): slower, no cancellation
             mass[i] = crba(model, data, qf)
-        return q_full, mass
-
-    @staticmethod
-    def _blocks_from(q_full: np.ndarray, mass: np.ndarray, *composite: np.ndarray) -> tuple[np.ndarray, ...]:
-        """``(q_full, mass, H_b^-1, H_b^-1 H_bm)`` from :meth:`_crba_matrices`."""
-        if composite:
-            masses, skew, inertias = composite
-        else:  # read back from H_b (upper triangle): m, [c]x = -H_b[:3, 3:] / m, I_C = I_O + m [c]x [c]x
-            masses = mass[:, 0, 0]
-            skew = -mass[:, 0:3, 3:6] / masses[:, None, None]
-            inertias = mass[:, 3 + _UPPER_ROW, 3 + _UPPER_COL] + masses[:, None, None] * skew @ skew
-        h_b_inv = spatial_inertia_inverse(masses, skew, inertias)
-        return q_full, mass, h_b_inv, h_b_inv @ mass[:, :BASE_NV, BASE_NV:]
+            system = data.Ycrb[1]
+            masses[i], centres[i], inertias[i] = system.mass, system.lever, system.inertia
+        return CrbaBlocks.from_matrices(mass, (masses, centres, inertias))
 
     def base_motion(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The base's twist at zero momentum and the system's CoM, both in base_link axes, for N states.
@@ -223,21 +204,25 @@ class ReducedInverseDynamics:
         Returns:
             ``twist``: velocity [m/s] of the base_link origin and angular velocity [rad/s],
             base_link axes, shape (N, 6) (``-H_b^-1 H_bm qd``); ``com``: the system's centre of
-            mass [m] in the base_link frame, shape (N, 3) (read from ``H_b``).
+            mass [m] in the base_link frame, shape (N, 3).
         """
         q, qd = np.atleast_2d(np.asarray(q, dtype=float)), np.atleast_2d(np.asarray(qd, dtype=float))
         twists, coms = [np.zeros((0, BASE_NV))], [np.zeros((0, 3))]
         for i in range(0, len(q), CHUNK):
-            _, mass, _, solved = self._blocks(q[i : i + CHUNK])
-            twists.append(-np.einsum("nij,nj->ni", solved, qd[i : i + CHUNK]))
-            skew = -mass[:, 0:3, 3:6] / mass[:, :1, :1]  # [c]x
-            coms.append(np.stack([skew[:, 2, 1], skew[:, 0, 2], skew[:, 1, 0]], axis=1))
+            _, blocks, _, solved = self._blocks(q[i : i + CHUNK])
+            twists.append(-np.einsum("ijn,nj->ni", solved, qd[i : i + CHUNK]))
+            coms.append(blocks.centre.T)
         return np.concatenate(twists), np.concatenate(coms)
+
+    def _reduced_inertia(self, q: np.ndarray) -> np.ndarray:
+        """``H* = H_mm - H_bm^T S`` of a chunk, states last, shape (n, n, N)."""
+        _, blocks, _, solved = self._blocks(q)
+        return blocks.h_mm - np.einsum("kin,kjn->ijn", blocks.h_bm, solved)
 
     def generalized_inertias(self, q: np.ndarray) -> np.ndarray:
         """Generalized inertia matrices ``H*(q)`` [SI] of N configurations (N, n) [rad or m], shape (N, n, n)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
-        parts = [_reduced_inertia(*self._blocks(q[i : i + CHUNK])[1::2]) for i in range(0, len(q), CHUNK)]
+        parts = [np.moveaxis(self._reduced_inertia(q[i : i + CHUNK]), -1, 0) for i in range(0, len(q), CHUNK)]
         return np.concatenate(parts) if parts else np.zeros((0, self.robot.n, self.robot.n))
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
@@ -257,9 +242,9 @@ class ReducedInverseDynamics:
         total, velocity = [], []
         for i in range(0, len(q), CHUNK):
             part = slice(i, i + CHUNK)
-            tau, _, _, inertia = self._solve_chunk(q[part], qd[part], qdd[part], True)
-            total.append(tau)
-            velocity.append(tau - np.einsum("nij,nj->ni", inertia, qdd[part]))
+            tau = self._solve_chunk(q[part], qd[part], qdd[part])[1]
+            total.append(tau.T)
+            velocity.append((tau - np.einsum("ijn,nj->in", self._reduced_inertia(q[part]), qdd[part])).T)
         empty = np.zeros((0, self.robot.n))
         return (np.concatenate(total), np.concatenate(velocity)) if total else (empty, empty)
 
