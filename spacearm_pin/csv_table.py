@@ -3,9 +3,9 @@
 ``np.savetxt`` formats every number through Python's ``%`` operator, about 0.4 us a number:
 for a profile of 60 001 rows and 18 columns that was most of the command's time. Here a block
 of rows is serialised by ``orjson`` (C, the Ryu algorithm: the shortest decimal that reads
-back as the same double, so ``float(text) == value`` for every cell) and its JSON brackets
-are turned into line ends; about 5 times faster than ``savetxt`` and exact where ``%.12g``
-rounds to 12 digits.
+back as the same double, so ``float(text) == value`` for every cell) as one flat JSON list
+whose every C-th comma becomes a line end; about 5 times faster than ``savetxt`` and exact
+where ``%.12g`` rounds to 12 digits.
 
 :class:`CsvTableWriter` streams a table in blocks into one output file, atomically
 (:func:`write_csv_blocks`, through :func:`~spacearm_pin.atomic.write_atomic`).
@@ -21,6 +21,7 @@ import numpy as np
 
 #: Rows per block when a whole table is written (bounds the text held at once).
 BLOCK_ROWS = 65_536
+_COMMA, _LINE_FEED = ord(","), ord("\n")
 
 
 def format_block(table: np.ndarray) -> bytes:
@@ -45,11 +46,19 @@ def format_block(table: np.ndarray) -> bytes:
 
 
 def _rows_view(table: np.ndarray) -> memoryview:
-    """The rows of a finite C-contiguous 2-D table without the last line end, as a view of the text."""
+    """The rows of a finite C-contiguous 2-D table without the last line end, as a view of the text.
+
+    The table is serialised flat (``[a,b,c,d]``) and every C-th comma becomes a line end in place:
+    one byte for one, so no second copy of the text (replacing ``],[`` of the 2-D form by a line
+    end rebuilt the whole text, a third of the time).
+    """
     import orjson
 
-    text = orjson.dumps(table, option=orjson.OPT_SERIALIZE_NUMPY).replace(b"],[", b"\n")
-    return memoryview(text)[2:-2]  # "[[a,b\nc,d]]": the rows between the outer brackets
+    text = bytearray(orjson.dumps(table.reshape(-1), option=orjson.OPT_SERIALIZE_NUMPY))
+    characters = np.frombuffer(text, dtype=np.uint8)
+    commas = np.flatnonzero(characters == _COMMA)  # no number's text holds one
+    characters[commas[table.shape[1] - 1 :: table.shape[1]]] = _LINE_FEED
+    return memoryview(text)[1:-1]  # "[a,b\nc,d]": the rows between the brackets
 
 
 class CsvTableWriter:

@@ -144,14 +144,19 @@ def signals_deferred() -> Iterator[None]:
     between would leave stderr pointing at a temporary file and lose the one-line message.
     Wrap the whole section (redirect, work, restore), not only its end. Main thread only
     (elsewhere it does nothing); the signals' own handlers are swapped for one that notes
-    them, because masking them would not help while other threads (BLAS, OpenMP) run.
+    them, because masking them would not help while other threads (BLAS, OpenMP) run. A process
+    forked inside the block (a pool's worker) that gets a signal before it has set handlers of its
+    own ends at once, exit status 128 + the signal: nothing would ever act on a signal held there.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     held: list[int] = []
+    owner = os.getpid()
 
     def hold(signum: int, frame: FrameType | None) -> None:
+        if os.getpid() != owner:  # a process forked in the block, before it set its own handlers: end at once
+            os._exit(128 + signum)  # (held here, a pool's SIGTERM was lost and its terminate() waited for ever)
         held.append(signum)
 
     previous = _swap_handlers(hold)

@@ -55,3 +55,14 @@ def test_a_whole_table(tmp_path):
     table = np.arange(12, dtype=float).reshape(4, 3) / 7
     np.testing.assert_array_equal(np.loadtxt(write_table_csv(tmp_path / "w.csv", ["x", "y", "z"], table),
                                              delimiter=",", skiprows=1), table)  # fmt: skip
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 5), (7, 1), (50, 18)])
+def test_the_text_is_each_cells_shortest_form(shape):
+    """Row by row, cell by cell (orjson on one float at a time): the same bytes as the flat serialisation."""
+    import orjson
+
+    gen = rng(52)
+    table = gen.normal(size=shape) * 10.0 ** gen.integers(-8, 8, size=shape)
+    expected = b"".join(b",".join(orjson.dumps(float(x)) for x in row) + b"\n" for row in table)
+    assert format_block(table) == expected, f"seed {SEED}, shape {shape}"

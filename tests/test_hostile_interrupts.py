@@ -169,6 +169,34 @@ def test_signals_deferred_holds_a_signal_until_the_block_ends():
     assert finished == [True] and caught.value.signum == signal.SIGTERM
 
 
+def test_a_process_forked_while_signals_are_held_ends_on_a_signal():
+    """Found by a hung suite: a pool worker forked in ``signals_deferred`` held the pool's SIGTERM for ever.
+
+    The parent (``run_tasks``) forks its workers inside the block; one whose task list ended before
+    it set its own handlers got ``terminate()``'s SIGTERM in the inherited ``hold`` handler, noted
+    it, and waited on the task queue while the parent waited for it to exit.
+    """
+    from spacearm_pin.interrupts import signals_deferred
+
+    with signals_deferred():
+        pid = os.fork()
+        if pid == 0:  # the child: the signal arrives before it has any handler of its own
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)
+            os._exit(0)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        time.sleep(0.01)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        pytest.fail("the forked child kept running after SIGTERM")
+    assert os.waitstatus_to_exitcode(status) == 128 + signal.SIGTERM
+
+
 SWALLOWING = """
 import os, signal, sys, time
 from spacearm_pin import cli
