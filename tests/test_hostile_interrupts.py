@@ -232,18 +232,19 @@ SWALLOWED_WHILE_LOADING = """
 import os, signal, sys, time
 import pinocchio
 
-def swallow():  # what trimesh (importing yourdfpy) and pybind11 (Pinocchio's URDF reader) may do
+def swallow(prints=False):  # what trimesh and rtree (importing yourdfpy) and pybind11 (Pinocchio's URDF reader) do
     try:
         os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(5)
-    except BaseException:
-        pass
+        time.sleep(1)
+    except BaseException as err:
+        if prints:  # rtree's finder, loading its library
+            print(f"rtree.finder unexpected error: {err!s}", file=sys.stderr)
 
 class SwallowOnImport:
     def find_spec(self, name, path=None, target=None):
         if name == "yourdfpy":
             sys.meta_path.remove(self)
-            swallow()
+            swallow(prints=True)
         return None
 
 if sys.argv[1] == "import":
@@ -271,7 +272,11 @@ sys.exit(cli.main(sys.argv[2:]))
     ids=["info-import-yourdfpy", "info-pinocchio-urdf", "verify-pinocchio-urdf"],
 )
 def test_an_interrupt_swallowed_while_loading_stops_the_command_there(work, where, argv):
-    """Ctrl-C while yourdfpy is imported or Pinocchio reads the URDF: exit 130 at once, no report on stdout."""
+    """Ctrl-C while yourdfpy is imported or Pinocchio reads the URDF: exit 130, one line, no report on stdout.
+
+    Found by the suite under load: a SIGTERM while rtree (under trimesh, under yourdfpy) loaded its library
+    was printed by rtree as a second line; the import now holds the signal until it ends.
+    """
     proc = subprocess.run(
         [sys.executable, "-c", SWALLOWED_WHILE_LOADING, where, *argv], cwd=work, capture_output=True, text=True,
         timeout=60,

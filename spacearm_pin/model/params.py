@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import UrdfError
-from ..interrupts import raise_if_interrupted
+from ..interrupts import raise_if_interrupted, signals_deferred
 from .urdf_file import check_urdf_file
 
 #: URDF joint types that move (one degree of freedom).
@@ -159,9 +159,8 @@ def read_urdf_params(urdf: str | Path | None = None) -> UrdfParams:
             or yourdfpy rejects it.
     """
     path = check_urdf_file(urdf)
-    import yourdfpy  # imported here: it pulls in trimesh, slow to import
-
-    raise_if_interrupted()  # trimesh swallows an interrupt during its optional imports
+    with signals_deferred():  # trimesh swallows an interrupt in its optional imports, which rtree prints: held
+        import yourdfpy  # imported here: it pulls in trimesh, slow to import
 
     logging.getLogger("yourdfpy").setLevel(logging.CRITICAL + 1)  # its errors become ours, in one line
     try:
