@@ -84,3 +84,16 @@ def test_repeated_calls_build_no_pool(monkeypatch):
     assert len(built) == 2
     reference = np.array([full_system_torques(robot, *s) for s in zip(q, qd, qdd, strict=True)])
     np.testing.assert_allclose(edited, reference, rtol=0, atol=RTOL * np.max(np.abs(reference)))
+
+
+def test_the_composite_inverse_is_numpys_inverse():
+    """``composite_inverse`` (closed form from mass, CoM, I_C) against ``numpy.linalg.inv`` of the 6x6 matrix."""
+    from spacearm_pin.model.floating_dynamics import composite_inverse, symmetric_from_upper
+
+    pin.seed(SEED)
+    for _ in range(50):
+        body = pin.Inertia.Random()
+        want = np.linalg.inv(body.matrix())
+        np.testing.assert_allclose(composite_inverse(body), want, rtol=0, atol=1e-9 * np.abs(want).max())
+    upper = np.triu(np.random.default_rng(SEED).normal(size=(4, 5, 5)))
+    np.testing.assert_array_equal(symmetric_from_upper(upper), upper + np.swapaxes(np.triu(upper, 1), 1, 2))

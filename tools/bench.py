@@ -180,7 +180,8 @@ TORQUES_TARGET, SIMULATE_TARGET, STREAM_RSS_TARGET_MB, FLOATING_TORQUES_TARGET =
 
 #: The least a process writing the fixed-base profile's table must do: import numpy and Pinocchio,
 #: the batched RNEA over the states, the table of 18 columns in the same exact format (orjson's
-#: shortest round-trip numbers, one process), the file. A reference point for ``torques``.
+#: shortest round-trip numbers serialised flat, every 18th comma a line end: one process), the file.
+#: A reference point for ``torques``.
 FLOOR_SCRIPT = """
 import sys, numpy as np, pinocchio as pin, orjson
 model = pin.buildModelFromUrdf(sys.argv[1]); data = model.createData()
@@ -189,9 +190,11 @@ q, v, a = (gen.uniform(-1, 1, size=(n, 3)) for _ in range(3))
 tau = np.empty((3, n))
 pin.rneaInParallel(2, pin.ModelPool(model, 2), q.T.copy(), v.T.copy(), a.T.copy(), tau)
 table = np.column_stack([np.arange(n) * 1e-3, q, v, a, tau.T, gen.uniform(-1, 1, size=(n, 5))])
-text = orjson.dumps(table, option=orjson.OPT_SERIALIZE_NUMPY).replace(b"],[", b"\\n")
+text = bytearray(orjson.dumps(table.reshape(-1), option=orjson.OPT_SERIALIZE_NUMPY))
+chars = np.frombuffer(text, dtype=np.uint8)
+chars[np.flatnonzero(chars == 44)[17::18]] = 10
 with open(sys.argv[3], "wb") as out:
-    out.write(memoryview(text)[2:-2])
+    out.write(memoryview(text)[1:-1])
 """
 #: Waypoints of the other robots' benchmark (Cartesian: the IK is part of the cost).
 ROBOT_WAYPOINTS = "t,x,y,z\n0,0.4,0.1,0.4\n20,0.3,-0.3,0.5\n40,0.5,0.2,0.25\n60,0.35,0.0,0.6\n"

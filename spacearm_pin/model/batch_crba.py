@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from .floating import BASE_NV
+from .floating_dynamics import symmetric_from_upper
 
 #: |S| components below this are zero when a joint is classified revolute or prismatic.
 AXIS_TOL = 1e-12
@@ -241,10 +242,7 @@ class CrbaBlocks:
             composite: ``(mass (N,), centre (N, 3), inertia (N, 3, 3))`` of ``data.Ycrb[1]`` per
                 state (no cancellation), else read from ``H_b``.
         """
-        nv = matrices.shape[1]
-        index = np.arange(nv)
-        upper = matrices[:, np.minimum.outer(index, index), np.maximum.outer(index, index)]  # both triangles
-        full = np.moveaxis(upper, 0, -1)  # (nv, nv, N)
+        full = np.moveaxis(symmetric_from_upper(matrices), 0, -1)  # (nv, nv, N), both triangles
         mass = np.ascontiguousarray(full[0, 0])
         skew = full[3:6, 0:3]  # [h]x
         first_moment = np.stack([skew[2, 1], skew[0, 2], skew[1, 0]])

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from .floating import BASE_NQ, BASE_NV, FloatingRobot
+from .floating_dynamics import composite_inverse
 from .floating_state import IDENTITY_POSE, full_configuration
 
 #: Up to this many states the convenience evaluates them one by one (:func:`one_state_torques`).
@@ -91,30 +92,12 @@ def one_state_torques(robot: FloatingRobot, q: np.ndarray, qd: np.ndarray, qdd: 
     plain = model.nq == BASE_NQ + robot.n  # no continuous joint: the configuration is the pose and q
     q_full = np.concatenate([IDENTITY_POSE, q]) if plain else full_configuration(robot, q)
     mass = pin.crba(model, data, q_full)
-    system = data.Ycrb[1]
-    skew = pin.skew(np.asarray(system.lever))
-    k = _symmetric_inverse(np.asarray(system.inertia))
-    skew_k = skew @ k
-    h_b_inv = np.empty((BASE_NV, BASE_NV))
-    h_b_inv[:3, :3] = -skew_k @ skew
-    h_b_inv[[0, 1, 2], [0, 1, 2]] += 1.0 / system.mass
-    h_b_inv[:3, 3:], h_b_inv[3:, :3], h_b_inv[3:, 3:] = skew_k, skew_k.T, k
-    solved = h_b_inv @ mass[:BASE_NV, BASE_NV:]  # CRBA's upper triangle holds H_bm
+    solved = composite_inverse(data.Ycrb[1]) @ mass[:BASE_NV, BASE_NV:]  # CRBA's upper triangle holds H_bm
     qd = np.asarray(qd, dtype=float)
     v_full = np.concatenate([-solved @ qd, qd])
     a_full = np.concatenate([np.zeros(BASE_NV), np.asarray(qdd, dtype=float)])
     forces = pin.rnea(model, data, q_full, v_full, a_full)
     return forces[BASE_NV:] - solved.T @ forces[:BASE_NV]
-
-
-def _symmetric_inverse(m: np.ndarray) -> np.ndarray:
-    """Inverse of a symmetric positive-definite 3x3 matrix by its adjugate (cheaper than LAPACK for one)."""
-    a, b, c, d, e, f = m[0, 0], m[0, 1], m[0, 2], m[1, 1], m[1, 2], m[2, 2]
-    cof = np.array(
-        [[d * f - e * e, c * e - b * f, b * e - c * d], [c * e - b * f, a * f - c * c, b * c - a * e],
-         [b * e - c * d, b * c - a * e, a * d - b * b]]
-    )  # fmt: skip
-    return cof / (a * cof[0, 0] + b * cof[0, 1] + c * cof[0, 2])
 
 
 def reduced_torques(robot: FloatingRobot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:

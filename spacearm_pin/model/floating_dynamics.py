@@ -24,37 +24,14 @@ from .floating import BASE_NV, FloatingRobot
 from .floating_state import IDENTITY_POSE, full_configuration, twist_local_to_world, twist_world_to_local
 
 
-def spatial_inertia_inverse(mass: np.ndarray, skew: np.ndarray, inertia: np.ndarray) -> np.ndarray:
-    """Inverses of rigid bodies' spatial inertias from their parts, in closed form, shape (N, 6, 6).
-
-    ``[[1/m - C K C, C K], [-K C, K]]`` with ``C = [c]x`` and ``K = I_C^-1`` (``omega = K (n - c x f)``,
-    ``v = f / m + c x omega``); ``K`` comes from the adjugate of the symmetric ``I_C`` (cheaper than
-    LAPACK on stacks of 3x3 matrices).
-
-    Args:
-        mass: masses [kg], shape (N,).
-        skew: ``[c]x`` of the centres of mass [m], shape (N, 3, 3).
-        inertia: rotational inertias about the centres of mass [kg m^2], shape (N, 3, 3).
-    """
-    rows = [inertia[:, 0], inertia[:, 1], inertia[:, 2]]
-    adjugate = np.stack([_cross(rows[1], rows[2]), _cross(rows[2], rows[0]), _cross(rows[0], rows[1])], 1)
-    k = adjugate / np.einsum("ni,ni->n", rows[0], adjugate[:, 0])[:, None, None]
-    skew_k = skew @ k
-    out = np.empty((len(mass), BASE_NV, BASE_NV))
-    out[:, :3, :3] = np.eye(3) / mass[:, None, None] - skew_k @ skew
-    out[:, :3, 3:] = skew_k
-    out[:, 3:, :3] = np.swapaxes(skew_k, 1, 2)  # -K C = (C K)^T: K symmetric, C skew
-    out[:, 3:, 3:] = k
-    return out
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross products of (N, 3) arrays: ``numpy.cross``'s operations, without its overhead on small stacks."""
-    out = np.empty_like(a)
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
+def symmetric_inverse(m: np.ndarray) -> np.ndarray:
+    """Inverse of a symmetric positive-definite 3x3 matrix by its adjugate (cheaper than LAPACK for one)."""
+    a, b, c, d, e, f = m[0, 0], m[0, 1], m[0, 2], m[1, 1], m[1, 2], m[2, 2]
+    cof = np.array(
+        [[d * f - e * e, c * e - b * f, b * e - c * d], [c * e - b * f, a * f - c * c, b * c - a * e],
+         [b * e - c * d, b * c - a * e, a * d - b * b]]
+    )  # fmt: skip
+    return cof / (a * cof[0, 0] + b * cof[0, 1] + c * cof[0, 2])
 
 
 def composite_inverse(composite: pin.Inertia) -> np.ndarray:
@@ -63,21 +40,46 @@ def composite_inverse(composite: pin.Inertia) -> np.ndarray:
     Built from the parts Pinocchio composes (``data.Ycrb[1]`` after a CRBA: the whole system
     seen from base_link), never from the 6x6 matrix about base_link's origin, whose rotational
     block ``I_C + m [c]x^T [c]x`` loses ``I_C`` to rounding when a heavy satellite's CoM lies off
-    the origin (1e12 kg one metre away: ``m |c|^2`` is 1e12 against ``I_C`` of 1e3 kg m^2).
-    See :func:`spatial_inertia_inverse`.
+    the origin (1e12 kg one metre away: ``m |c|^2`` is 1e12 against ``I_C`` of 1e3 kg m^2):
+    ``[[1/m - C K C, C K], [-K C, K]]`` with ``C = [c]x`` and ``K = I_C^-1`` (``omega = K (n - c x f)``,
+    ``v = f / m + c x omega``).
 
     Args:
         composite: the body's ``pin.Inertia``, in the frame the inverse is wanted in.
     """
-    skew = pin.skew(np.asarray(composite.lever))[None]
-    return spatial_inertia_inverse(np.array([composite.mass]), skew, np.asarray(composite.inertia)[None])[0]
+    skew = pin.skew(np.asarray(composite.lever))
+    k = symmetric_inverse(np.asarray(composite.inertia))
+    skew_k = skew @ k
+    out = np.empty((BASE_NV, BASE_NV))
+    out[:3, :3] = -skew_k @ skew
+    out[[0, 1, 2], [0, 1, 2]] += 1.0 / composite.mass
+    out[:3, 3:], out[3:, :3], out[3:, 3:] = skew_k, skew_k.T, k  # -K C = (C K)^T: K symmetric, C skew
+    return out
 
 
-def _blocks(robot: FloatingRobot, q_full: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(H_b^-1 (6, 6), H_bm (6, n), H_mm (n, n)) of Pinocchio's CRBA at one configuration."""
+#: Row and column indices that read a symmetric matrix of each size from its upper triangle.
+_UPPER: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def symmetric_from_upper(m: np.ndarray) -> np.ndarray:
+    """Symmetric matrices (..., n, n) from the upper triangles of ``m`` (what Pinocchio's ``crba`` fills)."""
+    n = m.shape[-1]
+    if n not in _UPPER:
+        index = np.arange(n)
+        _UPPER[n] = np.minimum.outer(index, index), np.maximum.outer(index, index)
+    row, col = _UPPER[n]
+    return m[..., row, col]
+
+
+def crba_blocks(robot: FloatingRobot, q_full: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(H_b^-1 (6, 6), H_bm (6, n), H_mm (n, n))`` of Pinocchio's CRBA at one configuration ``q_full`` (nq,).
+
+    ``H_b^-1`` from the composite (:func:`composite_inverse`); the blocks are in base_link axes and
+    the same at any base pose.
+    """
     mass = pin.crba(robot.model, robot.data, q_full)  # the upper triangle: H_bm complete, H_mm symmetrised
-    h_mm = mass[BASE_NV:, BASE_NV:]
-    return composite_inverse(robot.data.Ycrb[1]), mass[:BASE_NV, BASE_NV:].copy(), np.triu(h_mm) + np.triu(h_mm, 1).T
+    h_mm = symmetric_from_upper(mass[BASE_NV:, BASE_NV:])
+    return composite_inverse(robot.data.Ycrb[1]), mass[:BASE_NV, BASE_NV:].copy(), h_mm
 
 
 def generalized_inertia(robot: FloatingRobot, q: np.ndarray) -> np.ndarray:
@@ -98,7 +100,7 @@ def generalized_inertia(robot: FloatingRobot, q: np.ndarray) -> np.ndarray:
     q_full = full_configuration(robot, np.atleast_2d(q))
     out = np.empty((q_full.shape[0], robot.n, robot.n))
     for i, qf in enumerate(q_full):
-        h_b_inv, h_bm, h_mm = _blocks(robot, qf)
+        h_b_inv, h_bm, h_mm = crba_blocks(robot, qf)
         out[i] = h_mm - h_bm.T @ h_b_inv @ h_bm
         out[i] = 0.5 * (out[i] + out[i].T)
     return out[0] if q.ndim == 1 else out
@@ -130,7 +132,7 @@ def base_velocity(
         in the inertial frame, shape (6,).
     """
     pose = IDENTITY_POSE if base_pose is None else np.asarray(base_pose, dtype=float)
-    h_b_inv, h_bm, _ = _blocks(robot, full_configuration(robot, q, pose))
+    h_b_inv, h_bm, _ = crba_blocks(robot, full_configuration(robot, q, pose))
     rhs = -h_bm @ np.asarray(qd, dtype=float)
     if momentum is not None:
         placement = pin.XYZQUATToSE3(pose)
@@ -159,7 +161,7 @@ def generalized_jacobian(
     """
     pose = IDENTITY_POSE if base_pose is None else np.asarray(base_pose, dtype=float)
     q_full = full_configuration(robot, q, pose)
-    h_b_inv, h_bm, _ = _blocks(robot, q_full)
+    h_b_inv, h_bm, _ = crba_blocks(robot, q_full)
     jac = pin.computeFrameJacobian(
         robot.model, robot.data, q_full, robot.frame_id(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     )

@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..model.floating import BASE_NV, FloatingRobot
-from ..model.floating_dynamics import generalized_jacobian, system_com, zero_momentum_velocity
+from ..model.floating_dynamics import crba_blocks, system_com
 from ..model.floating_state import IDENTITY_POSE, full_configuration
 from .floating_motion import attitude_rate, check_evaluations
 from .line_path import LinePath
@@ -117,28 +117,30 @@ class InertialTracking:
 
     def rates(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Joint rates (n,) and the attitude's rate (4,) at time ``t`` [s] and state ``y = [q, quat]``."""
-        q, quat = y[: self.n], y[self.n :]
-        pose = self.pose(q, quat)
-        pin.framesForwardKinematics(self.robot.model, self.robot.data, full_configuration(self.robot, q, pose))
-        x = self.robot.data.oMf[self.frame_id].translation
+        robot, q, quat = self.robot, y[: self.n], y[self.n :]
+        q_full = full_configuration(robot, q, self.pose(q, quat))
+        # one CRBA: S = H_b^-1 H_bm (base_link axes, the same at any base pose) gives J* = J_m - J_b S
+        # and the base's angular velocity -S[3:] qd (the reaction coupling K = -S[3:] when it is held)
+        h_b_inv, h_bm, _ = crba_blocks(robot, q_full)
+        solved = h_b_inv @ h_bm
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        jac_full = pin.computeFrameJacobian(robot.model, robot.data, q_full, self.frame_id, world)
+        placement = robot.data.oMf[self.frame_id]
+        jac = jac_full[:, BASE_NV:] - jac_full[:, :BASE_NV] @ solved
         p_line, v_line, _, rot_line, w_line, _ = self.path.task(np.array([t]))
-        jac = generalized_jacobian(self.robot, q, base_pose=pose, frame=self.frame)
-        target = v_line[0] + TRACK_GAIN * (p_line[0] - x)
+        target = v_line[0] + TRACK_GAIN * (p_line[0] - placement.translation)
         if rot_line is None:
             jac = jac[:3]
         else:  # the orientation too: the rotation vector [rad] from the tool's attitude to the line's, inertial axes
-            error = pin.log3(rot_line[0] @ self.robot.data.oMf[self.frame_id].rotation.T)
+            error = pin.log3(rot_line[0] @ placement.rotation.T)
             target = np.concatenate([target, w_line[0] + TRACK_GAIN * error])
         if self.hold_attitude:  # the satellite's angular velocity (base_link axes) per joint rate, held at zero
-            from .reactionless import reaction_coupling
-
-            jac = np.vstack([jac, reaction_coupling(self.robot, q)])
+            jac = np.vstack([jac, -solved[3:BASE_NV]])
             target = np.concatenate([target, np.zeros(3)])
         if self.mask is not None:
             jac = jac * self.mask
         qd = jac.T @ np.linalg.solve(jac @ jac.T + TRACK_DAMPING**2 * np.eye(len(jac)), target)
-        omega = zero_momentum_velocity(self.robot, q, qd)[3:BASE_NV]
-        return qd, attitude_rate(quat, omega)
+        return qd, attitude_rate(quat, -solved[3:BASE_NV] @ qd)
 
     def rates_and_accelerations(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Joint rates (n,) [rad/s or m/s] of the rate law and their exact time derivative (n,) [rad/s^2 or m/s^2].
@@ -147,13 +149,12 @@ class InertialTracking:
             t: time [s].
             y: the state ``[q, quat]`` (joint positions, the base's attitude quaternion).
         """
-        from ..model.floating_dynamics import composite_inverse
+        from ..model.floating_dynamics import composite_inverse, symmetric_from_upper
 
         robot, model, data, fid = self.robot, self.robot.model, self.robot.data, self.frame_id
         q, quat = y[: self.n], y[self.n :]
         q_full = full_configuration(robot, q, self.pose(q, quat))
-        mass = pin.crba(model, data, q_full)
-        mass = np.triu(mass) + np.triu(mass, 1).T
+        mass = symmetric_from_upper(pin.crba(model, data, q_full))
         h_b_inv = composite_inverse(data.Ycrb[1])
         s = -h_b_inv @ mass[:BASE_NV, BASE_NV:]  # the base twist (base_link axes) per joint rate
         world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

@@ -34,7 +34,7 @@ import pinocchio as pin
 
 from ..exceptions import SpacearmError
 from ..model.floating import FloatingRobot
-from ..model.floating_dynamics import _blocks, generalized_jacobian
+from ..model.floating_dynamics import crba_blocks, generalized_jacobian
 from ..model.floating_state import full_configuration
 from .null_space_clearance import CLEARANCE_GAIN, clearance_ascent
 
@@ -61,7 +61,7 @@ def reaction_coupling(robot: FloatingRobot, q: np.ndarray) -> np.ndarray:
         robot: the floating robot.
         q: arm joint positions [rad or m], shape (n,).
     """
-    h_b_inv, h_bm, _ = _blocks(robot, full_configuration(robot, q))
+    h_b_inv, h_bm, _ = crba_blocks(robot, full_configuration(robot, q))
     return -(h_b_inv @ h_bm)[3:6]
 
 
