@@ -9,7 +9,7 @@ from spacearm_pin.exceptions import SpacearmError
 from spacearm_pin.motion.simulate import simulate, torque_function
 from spacearm_pin.verify.builtin import builtin_model
 
-from .cases import PAPER
+from .cases import PAPER, rng
 
 #: Energy balance [J] expected of the default integrator tolerances.
 ENERGY_ATOL = 1e-6
@@ -85,3 +85,16 @@ def test_a_hand_model_with_a_singular_mass_matrix_is_one_error(robot):
     zero = DynamicsModel("zero", 3, tau_batch=lambda q, qd, qdd: np.zeros_like(q))
     with pytest.raises(SpacearmError, match="model zero: its mass matrix is singular"):
         simulate(robot.model, np.ones(3), duration=0.1, dt=0.1, hand_model=zero)
+
+
+def test_a_sampled_profile_is_numpys_interpolation():
+    """``sampled_torques`` against ``numpy.interp`` joint by joint: between, at and beyond the samples."""
+    from spacearm_pin.motion.simulate import sampled_torques
+
+    gen = rng(60)
+    t = np.cumsum(gen.uniform(0.01, 0.2, size=40)) - 0.5
+    tau = gen.normal(size=(40, 3))
+    feed = sampled_torques(t, tau)
+    for tt in [*gen.uniform(t[0] - 1, t[-1] + 1, size=300), *t, t[0] - 5, t[-1] + 5]:
+        want = [np.interp(tt, t, tau[:, j]) for j in range(3)]
+        np.testing.assert_allclose(feed(tt, None, None), want, rtol=0, atol=1e-14, err_msg=f"t = {tt}")

@@ -223,6 +223,31 @@ def torque_function(torque: TorqueInput, nv: int) -> Callable[[float, np.ndarray
     return lambda t, q, v: values[max(0, int(np.searchsorted(starts, t, side="right")) - 1)]
 
 
+def sampled_torques(t: np.ndarray, tau: np.ndarray) -> Callable[[float, np.ndarray, np.ndarray], np.ndarray]:
+    """``tau(t, q, qd)`` of a sampled torque profile: linear between the samples, held beyond the ends.
+
+    What ``numpy.interp`` gives joint by joint, in one search per call (an integration asks
+    thousands of times).
+
+    Args:
+        t: sample times [s], increasing, shape (N,).
+        tau: torques [N m or N] at those times, shape (N, nv).
+    """
+    t, tau = np.asarray(t, dtype=float), np.asarray(tau, dtype=float)
+    slopes = np.diff(tau, axis=0) / np.diff(t)[:, None]
+    last = len(t) - 1
+
+    def torque(tt: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        i = int(np.searchsorted(t, tt, side="right")) - 1
+        if i < 0:
+            return tau[0]
+        if i >= last:
+            return tau[last]
+        return tau[i] + slopes[i] * (tt - t[i])  # t[i] <= tt < t[i + 1]
+
+    return torque
+
+
 def _check_mass_matrix(model: pin.Model, data: pin.Data, q0: np.ndarray) -> None:
     """Refuse a singular mass matrix at ``q0`` (a moving body without mass or inertia).
 

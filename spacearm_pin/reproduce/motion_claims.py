@@ -19,7 +19,7 @@ from ..model.arm import ArmParams
 from ..model.batch import BatchRnea
 from ..model.limits import CAPTURE_TOLERANCE
 from ..motion.kinematics import ArmKinematics
-from ..motion.simulate import simulate
+from ..motion.simulate import sampled_torques, simulate
 from ..motion.trajectory import point_to_point, sample_times
 from ..verify.builtin import builtin_model
 from .run import (
@@ -199,10 +199,7 @@ def inverse_claim(claims: list[Claim], robot, folder: Path, motions: list[dict[s
         figures.append(fig)
         results, sims = {}, {}
         for name, profile in (("pinocchio", tau), ("paper", tau_paper)):
-
-            def feed(tt, q, v, profile=profile, t=t):
-                return np.array([np.interp(tt, t, profile[:, j]) for j in range(3)])
-
+            feed = sampled_torques(t, profile)
             sim = simulate(model, feed, duration=INVERSE_DURATION, dt=0.1, rtol=1e-10, atol=1e-12)
             results[name] = float(np.linalg.norm(kin.tool_position(sim.q[-1]) - INVERSE_TARGET))
             sims[name] = sim
