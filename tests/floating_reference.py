@@ -53,6 +53,11 @@ def _skew(r):
     return np.array([[0 * r[0], -r[2], r[1]], [r[2], 0 * r[0], -r[0]], [-r[1], r[0], 0 * r[0]]])
 
 
+def _cross(a, b):
+    """``a x b`` of two 3-vectors (numpy's ``cross`` costs 15 us a call on these)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def arm_kinematics(q):
     """Per link: (CoM [m], rotation link->base, J_T (3, 3), J_R (3, 3)), base axes; tool point."""
     l1, l2, l3 = PAPER.lengths
@@ -69,7 +74,7 @@ def arm_kinematics(q):
         j_t = np.zeros((3, 3), dtype=complex)
         j_r = np.zeros((3, 3), dtype=complex)
         for j in range(i + 1):
-            j_t[:, j] = np.cross(axes[j], com - origins[j])
+            j_t[:, j] = _cross(axes[j], com - origins[j])
             j_r[:, j] = axes[j]
         links.append((com, rot, j_t, j_r))
     tool = origins[2] + rot3 @ np.array([l3, 0, 0])
