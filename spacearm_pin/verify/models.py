@@ -120,6 +120,8 @@ _KIND_NAMES = {
 
 def _kind(out: Any) -> str | None:
     """The numpy dtype kind of a model's output (``None``: it cannot be made an array)."""
+    if type(out) is np.ndarray and out.dtype.kind != "O":  # the usual case, without the warnings' context
+        return out.dtype.kind
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
