@@ -171,3 +171,36 @@ def test_the_base_solve_is_numpys_solve():
         flat = force.reshape(6, -1, 50)
         want = np.stack([np.linalg.solve(h_b[s], flat[:, :, s]) for s in range(50)], axis=-1).reshape(shape)
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-11 * np.abs(want).max(), err_msg=f"seed {SEED + 2}")
+
+
+def test_the_base_solve_is_exact_on_a_heavy_satellite():
+    """The exact composite (I_C summed about the CoM) solves ``H_b x = f`` as exact rational arithmetic does.
+
+    A 1e9 kg satellite whose CoM is 1 m from base_link's origin: ``H_b``'s rotational block holds
+    ``I_C + m |c|^2`` with ``m |c|^2 = 1e9`` kg m^2, so a float solve with ``H_b`` loses ``I_C`` to rounding
+    (5e-11 relative here for the composite read back from ``H_b``). The reference is SymPy's exact solve
+    with ``H_b`` built in rationals from Pinocchio's composite (``data.Ycrb[1]``: mass, CoM, ``I_C``).
+    """
+    import sympy as sp
+
+    robot = _floating(None)
+    model = robot.model.copy()
+    body = model.inertias[1]
+    model.inertias[1] = pin.Inertia(1e9, np.array([0.0, 0.0, -1.0]), body.inertia)
+    data = model.createData()
+    rng = np.random.default_rng(SEED + 3)
+    q_full = _random_configurations(model, 4, rng)
+    blocks = BatchCrba(model)(q_full, exact=True)
+    force = rng.normal(size=(6, 4)) * np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])[:, None]
+    got = solve_base_inertia(blocks, symmetric_inverses(blocks.inertia_centre), force)
+    for s, q in enumerate(q_full):
+        pin.crba(model, data, q)
+        system = data.Ycrb[1]
+        mass, (c0, c1, c2) = sp.Rational(float(system.mass)), (sp.Rational(float(x)) for x in system.lever)
+        inertia = sp.Matrix(3, 3, [sp.Rational(float(x)) for x in np.asarray(system.inertia).ravel()])
+        skew = sp.Matrix([[0, -c2, c1], [c2, 0, -c0], [-c1, c0, 0]])
+        h_b = sp.BlockMatrix([[mass * sp.eye(3), -mass * skew], [mass * skew, inertia - mass * skew * skew]])
+        rhs = sp.Matrix([sp.Rational(float(x)) for x in force[:, s]])
+        want = np.array([float(x) for x in sp.Matrix(h_b).LUsolve(rhs)])
+        worst = np.max(np.abs(got[:, s] - want)) / np.max(np.abs(want))
+        assert worst <= 1e-13, (SEED + 3, s, worst)

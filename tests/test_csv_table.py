@@ -66,3 +66,15 @@ def test_the_text_is_each_cells_shortest_form(shape):
     table = gen.normal(size=shape) * 10.0 ** gen.integers(-8, 8, size=shape)
     expected = b"".join(b",".join(orjson.dumps(float(x)) for x in row) + b"\n" for row in table)
     assert format_block(table) == expected, f"seed {SEED}, shape {shape}"
+
+
+def test_a_table_without_columns_is_its_empty_rows():
+    """Found by review: the flat serialisation's comma step was zero for a table of no column."""
+    import io
+
+    from spacearm_pin.csv_table import CsvTableWriter
+
+    handle = io.BytesIO()
+    writer = CsvTableWriter(handle, [])
+    writer.write(np.zeros((3, 0)))
+    assert handle.getvalue() == b"\n\n\n\n" and writer.rows == 3  # the empty header, then three empty rows

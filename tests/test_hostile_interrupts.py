@@ -181,9 +181,11 @@ def test_a_process_forked_while_signals_are_held_ends_on_a_signal():
     with signals_deferred():
         pid = os.fork()
         if pid == 0:  # the child: the signal arrives before it has any handler of its own
-            os.kill(os.getpid(), signal.SIGTERM)
-            time.sleep(5)
-            os._exit(0)
+            try:
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(5)
+            finally:  # never back into pytest, whatever the handler did
+                os._exit(0)
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline:
         done, status = os.waitpid(pid, os.WNOHANG)

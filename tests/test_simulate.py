@@ -98,3 +98,19 @@ def test_a_sampled_profile_is_numpys_interpolation():
     for tt in [*gen.uniform(t[0] - 1, t[-1] + 1, size=300), *t, t[0] - 5, t[-1] + 5]:
         want = [np.interp(tt, t, tau[:, j]) for j in range(3)]
         np.testing.assert_allclose(feed(tt, None, None), want, rtol=0, atol=1e-14, err_msg=f"t = {tt}")
+
+
+@pytest.mark.parametrize(
+    ("t", "tau"),
+    [
+        ([0.0, 0.0, 1.0], np.zeros((3, 3))),
+        ([0.0, np.nan], np.zeros((2, 3))),
+        ([0.0, 1.0], np.zeros((3, 3))),
+        ([0.0], np.zeros((1, 3))),
+    ],
+)
+def test_a_sampled_profile_refuses_bad_times(t, tau):
+    from spacearm_pin.motion.simulate import sampled_torques
+
+    with pytest.raises(SpacearmError, match="sampled torques"):
+        sampled_torques(np.array(t), tau)

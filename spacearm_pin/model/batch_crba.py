@@ -251,6 +251,7 @@ class CrbaBlocks:
             centre = first_moment / mass
             inertia_centre = inertia_origin - mass * _shift(centre)
         else:
+            mass = np.array(composite[0], dtype=float)
             centre, inertia_centre = composite[1].T.copy(), np.moveaxis(composite[2], 0, -1).copy()
         h_bm, h_mm = np.ascontiguousarray(full[:BASE_NV, BASE_NV:]), np.ascontiguousarray(full[BASE_NV:, BASE_NV:])
         return cls(h_bm, h_mm, mass, first_moment, inertia_origin, centre, inertia_centre)

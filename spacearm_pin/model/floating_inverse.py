@@ -9,11 +9,12 @@ zero momentum implies and the base acceleration that a zero base wrench implies:
     a_b = -H_b^-1 f_b                             (zero wrench on the base)
     tau = f_m + H_bm^T a_b  = RNEA(q, [v_b, qd], [a_b, qdd])[joints]
 
-``H_b``, ``H_bm`` are CRBA blocks (see :mod:`.floating_dynamics`); the RNEA runs through
-``rneaInParallel``. No gravity, no external wrench; the result does not depend on the base
-pose (the dynamics are invariant under a rigid motion of the whole system), so every state is
-evaluated at the identity pose and base quantities come out in base_link axes, which are then
-the inertial axes.
+``H_b``, ``H_bm`` are CRBA blocks (:mod:`.floating_dynamics`), computed for a chunk of states at
+once (:class:`~.batch_crba.BatchCrba`, states last) and never inverted: ``H_b^-1 f`` is solved from
+the system's composite (:func:`solve_base_inertia`); the RNEA runs through ``rneaInParallel``.
+No gravity, no external wrench; the result does not depend on the base pose (the dynamics are
+invariant under a rigid motion of the whole system), so every state is evaluated at the
+identity pose and base quantities come out in base_link axes, which are then the inertial axes.
 """
 
 from __future__ import annotations

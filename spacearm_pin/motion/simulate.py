@@ -230,14 +230,23 @@ def sampled_torques(t: np.ndarray, tau: np.ndarray) -> Callable[[float, np.ndarr
     thousands of times).
 
     Args:
-        t: sample times [s], increasing, shape (N,).
+        t: sample times [s], strictly increasing, shape (N,), N >= 2.
         tau: torques [N m or N] at those times, shape (N, nv).
+
+    Raises:
+        SpacearmError: other shapes, or times that are not finite and strictly increasing.
     """
     t, tau = np.asarray(t, dtype=float), np.asarray(tau, dtype=float)
+    if t.ndim != 1 or len(t) < 2 or tau.shape[:1] != t.shape or tau.ndim != 2:
+        raise SpacearmError(f"sampled torques of shapes {t.shape} and {tau.shape}: expected (N,) times and (N, nv)")
+    if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
+        raise SpacearmError("sampled torques: the sample times must be finite and strictly increasing")
     slopes = np.diff(tau, axis=0) / np.diff(t)[:, None]
     last = len(t) - 1
 
     def torque(tt: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        if tt != tt:  # NaN, as numpy.interp gives
+            return np.full(tau.shape[1], np.nan)
         i = int(np.searchsorted(t, tt, side="right")) - 1
         if i < 0:
             return tau[0]
