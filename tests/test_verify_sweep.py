@@ -31,8 +31,14 @@ def _unique_robots() -> list[str]:
 
 ROBOTS = _unique_robots()
 #: The robots whose check takes longest (tiago_dual 101 DOF 25 s, tiago 9 s, g1 with hands 8 s on 2
-#: cores): in ``pytest -m slow``, the suite's default run checks the others.
-SLOWEST = ("tiago_dual", "tiago", "g1_29dof_with_hand_rev_1_0")
+#: cores), and the large ones of a family another of which stays (3.4-7.5 s each: talos_reduced,
+#: romeo_laas_small, simple_humanoid, icub_reduced, centauro, pr2 stay): in ``pytest -m slow``, the
+#: suite's default run checks the others (50 s less).
+SLOWEST = (
+    "tiago_dual", "tiago", "g1_29dof_with_hand_rev_1_0", "talos_full_v2", "talos_full_v2_box", "talos_reduced_box",
+    "talos_reduced_corrected", "romeo", "romeo_small", "simple_humanoid_classical", "human", "tiago_pro",
+    "alex_psyonic_hands",
+)  # fmt: skip
 
 
 def rnea_model(robot) -> DynamicsModel:
