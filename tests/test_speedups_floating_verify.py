@@ -1,7 +1,7 @@
 """Issue 21: the reference of ``verify --base floating`` against the straightforward computation.
 
-``ReducedInverseDynamics.with_velocity_part`` (the reference's ``terms``) reads ``H_mm`` from the
-CRBA's upper triangle by index, chunk by chunk. Checked on seeded states over several chunks
+``ReducedInverseDynamics.with_velocity_part`` (the reference's ``terms``) works chunk by chunk on the
+CRBA's blocks with the states last and solves ``S = H_b^-1 H_bm`` from the system's composite. Checked on seeded states over several chunks
 against the full system solved state by state (Pinocchio's CRBA and RNEA, numpy's solve: zero
 momentum, zero base wrench), for a light and a very heavy satellite.
 """
@@ -68,7 +68,7 @@ def test_terms_and_inertias_are_the_full_systems(robot, mass):
     scale = np.max(np.abs(tau_ref))
     assert np.max(np.abs(total[pick] - tau_ref)) <= RTOL * scale, f"seed {SEED}"
     assert np.max(np.abs(velocity[pick] - velocity_ref)) <= RTOL * scale, f"seed {SEED}"
-    # H* read from the CRBA's upper triangle by index: H_mm - H_bm^T H_b^-1 H_bm by numpy's solve
+    # H* against H_mm - H_bm^T H_b^-1 H_bm by numpy's solve
     inertia = dynamics.generalized_inertias(q[pick[:20]])
     data = robot.model.createData()
     for k, qi in zip(range(20), q[pick[:20]], strict=True):
