@@ -14,7 +14,8 @@ from scipy.integrate import solve_ivp
 from spacearm_pin.model.floating import load_floating_robot
 from spacearm_pin.model.floating_dynamics import BaseRate
 from spacearm_pin.model.floating_state import quaternion_rate
-from spacearm_pin.motion.floating_motion import BaseReaction, quaternion_product, rotation_angle
+from spacearm_pin.motion.floating_motion import BaseReaction, rotation_angle
+from spacearm_pin.motion.magnus import quaternion_product
 from spacearm_pin.motion.magnus_nodes import node_magnus_attitudes
 from spacearm_pin.motion.trajectory import waypoint_evaluator
 

@@ -1,7 +1,7 @@
 """The satellite's attitude by Magnus steps on the rows against ``solve_ivp`` at a tight tolerance.
 
 ``torques --base floating`` integrates the base's attitude along a known joint trajectory: the
-body rate is known at every row, so :func:`~spacearm_pin.motion.floating_motion.magnus_attitudes`
+body rate is known at every row, so :func:`~spacearm_pin.motion.magnus.magnus_attitudes`
 takes one fourth-order Magnus step per row instead of ``solve_ivp``. Checked on seeded inputs
 against the straightforward computation: ``solve_ivp`` (RK45, rtol 1e-12) on
 ``dq/dt = 1/2 q * (omega, 0)`` with the rate evaluated exactly where the integrator asks for it.
@@ -15,13 +15,8 @@ from scipy.integrate import solve_ivp
 from spacearm_pin.model.floating import load_floating_robot
 from spacearm_pin.model.floating_dynamics import BaseRate
 from spacearm_pin.model.floating_state import quaternion_rate
-from spacearm_pin.motion.floating_motion import (
-    BaseReaction,
-    magnus_attitudes,
-    magnus_steps,
-    quaternions_of_steps,
-    rotation_angle,
-)
+from spacearm_pin.motion.floating_motion import BaseReaction, rotation_angle
+from spacearm_pin.motion.magnus import magnus_attitudes, magnus_steps, quaternions_of_steps
 
 SEED = 2121
 #: The stated bound [rad]: Magnus attitudes against solve_ivp at rtol 1e-12.

@@ -1,9 +1,10 @@
 """Issue 21: the reference of ``verify --base floating`` against the straightforward computation.
 
-``ReducedInverseDynamics.with_velocity_part`` (the reference's ``terms``) works chunk by chunk on the
-CRBA's blocks with the states last and solves ``S = H_b^-1 H_bm`` from the system's composite. Checked on seeded states over several chunks
-against the full system solved state by state (Pinocchio's CRBA and RNEA, numpy's solve: zero
-momentum, zero base wrench), for a light and a very heavy satellite.
+``ReducedInverseDynamics.with_velocity_part`` (the reference's ``terms``) works chunk by chunk on
+the CRBA's blocks with the states last and solves ``S = H_b^-1 H_bm`` from the system's composite.
+Checked on seeded states over several chunks against the full system solved state by state
+(Pinocchio's CRBA and RNEA, numpy's solve: zero momentum, zero base wrench), for a light and a
+very heavy satellite.
 """
 
 from __future__ import annotations

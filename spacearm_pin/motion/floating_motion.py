@@ -6,9 +6,9 @@
 * :func:`base_reaction`: the satellite's motion while the joints follow a given trajectory
   (torque profiles): its twist is the one of zero momentum, ``v_b = -H_b^-1 H_bm qd``; its
   orientation is integrated along the motion (path-dependent): the rate is known at every row, so
-  a fourth-order Magnus step per row (:func:`magnus_attitudes`, error-estimated; ``solve_ivp`` on
-  the attitude quaternion, error-controlled, where the estimate is above
-  :data:`MAGNUS_TOLERANCE`), and its position follows from the fixed centre of mass.
+  a fourth-order Magnus step per row (:func:`~.magnus.magnus_attitudes`, error-estimated;
+  ``solve_ivp`` on the attitude quaternion, error-controlled, where the estimate is above
+  :data:`~.magnus.MAGNUS_TOLERANCE`), and its position follows from the fixed centre of mass.
 
 The inertial frame coincides with base_link at t = 0. Columns of the tables (CSV):
 ``base_x,base_y,base_z`` (base_link origin [m]), ``base_qx,base_qy,base_qz,base_qw`` (its
@@ -35,26 +35,18 @@ from ..model.floating_state import (
     IDENTITY_POSE,
     full_configuration,
     quaternion_matrix,
-    quaternion_rate,
     split_state,
     state_derivative,
     twist_local_to_world,
 )
 from . import columns
+from .magnus import MAGNUS_MAX_STEP, MAGNUS_TOLERANCE, attitude_rate, magnus_attitudes
 from .simulate import RangeEvent, event_dicts
 
 #: The base columns of the tables.
 BASE_COLUMNS = list(columns.BASE_COLUMNS)
 #: Tolerances of the attitude integration of :func:`base_reaction` (``solve_ivp``, RK45).
 ATTITUDE_RTOL, ATTITUDE_ATOL = 1e-10, 1e-12
-#: Largest sum [rad] over a block of rows of the Magnus steps' error estimates
-#: (:func:`magnus_attitudes`); above it, or with fewer than :data:`MAGNUS_MIN_POINTS` rows, the
-#: block's attitude goes through ``solve_ivp``.
-MAGNUS_TOLERANCE = 1e-11
-#: Largest rotation [rad] of one Magnus step (the method's truncation stays far below rounding).
-MAGNUS_MAX_STEP = 0.05
-#: Fewest rows (with the previous block's last ones) for the cubic interpolation of the rate.
-MAGNUS_MIN_POINTS = 5
 #: Rows of the previous block kept for the interpolation across the blocks' seam.
 MAGNUS_HISTORY = 3
 #: Threads of the batched RNEA of a floating-base profile (:class:`FloatingProfile`). One: its
@@ -283,112 +275,6 @@ def simulate_floating(
     )  # fmt: skip
 
 
-def quaternion_product(p: np.ndarray, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Hamilton products ``p * q`` of quaternions ``(qx, qy, qz, qw)``, shapes (N, 4) -> (N, 4) (into ``out``)."""
-    x1, y1, z1, w1 = p.T
-    x2, y2, z2, w2 = q.T
-    result = np.empty((len(p), 4)) if out is None else out
-    result[:, 0] = w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2
-    result[:, 1] = w1 * y2 + y1 * w2 + z1 * x2 - x1 * z2
-    result[:, 2] = w1 * z2 + z1 * w2 + x1 * y2 - y1 * x2
-    result[:, 3] = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
-    return result
-
-
-def _gauss_values(times: np.ndarray, omega: np.ndarray, start: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-    """The cubic through rows ``start .. start + 3`` of ``(times, omega)`` at ``nodes`` (2, K), shape (2, K, 3)."""
-    tw = np.stack([times[start + j] for j in range(4)])  # (4, K)
-    values = np.zeros((2, len(start), 3))
-    for j in range(4):
-        weight = np.ones_like(nodes)
-        for i in range(4):
-            if i != j:
-                weight *= (nodes - tw[i]) / (tw[j] - tw[i])
-        values += weight[..., None] * omega[start + j]
-    return values
-
-
-def magnus_steps(times: np.ndarray, omega: np.ndarray, first: int) -> tuple[np.ndarray, np.ndarray]:
-    """Rotation vectors [rad] of the steps ``times[k] -> times[k + 1]``, ``k >= first``, from a known body rate.
-
-    The attitude equation ``R' = R [omega]x`` with ``omega(t)`` known at the rows: fourth-order
-    Magnus with two Gauss points, ``theta = h/2 (w1 + w2) + sqrt(3)/12 h^2 w1 x w2``, ``w1, w2``
-    from the cubic through the four rows around the step (centred where it can be). The error
-    estimate of a step is the difference [rad] from the cubic of the neighbouring window of rows
-    (at the ends, a window that leaves out one of the step's rows: extrapolated, larger).
-
-    Args:
-        times: row times [s], increasing, shape (M,), M >= :data:`MAGNUS_MIN_POINTS`.
-        omega: the body's angular velocity [rad/s] in its own axes at them, shape (M, 3).
-        first: the first step.
-
-    Returns:
-        The steps' rotation vectors (M - 1 - first, 3) in the body's axes at each step's start,
-        and their error estimates [rad], shape (M - 1 - first,).
-    """
-    m = len(times)
-    k = np.arange(first, m - 1)
-    h = times[k + 1] - times[k]
-    mid, half_gap = 0.5 * (times[k] + times[k + 1]), h * (np.sqrt(3.0) / 6.0)
-    nodes = np.stack([mid - half_gap, mid + half_gap])
-    centred = np.clip(k - 1, 0, m - 4)  # the window of rows k - 1 .. k + 2, moved in at the ends
-    other = np.where(centred + 1 <= np.minimum(k, m - 4), centred + 1, centred - 1)  # the neighbouring window
-    other = np.where(other < 0, 1, other)  # step 0: rows 1 .. 4 (extrapolated, a larger estimate)
-    w1, w2 = _gauss_values(times, omega, centred, nodes)
-    theta = 0.5 * h[:, None] * (w1 + w2) + (np.sqrt(3.0) / 12.0) * (h * h)[:, None] * np.cross(w1, w2)
-    o1, o2 = _gauss_values(times, omega, other, nodes)
-    estimate = np.linalg.norm(0.5 * h[:, None] * (o1 + o2 - w1 - w2), axis=1)
-    return theta, estimate
-
-
-def quaternions_of_steps(quat0: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """Attitudes (K + 1, 4) from ``quat0`` (4,) turned by the body-axes rotation vectors ``theta`` (K, 3) in turn.
-
-    ``q_{k+1} = q_k * exp(theta_k / 2)``; the running products by a prefix scan (log2 K batched
-    products; rounding grows with log K, not K), normalised.
-    """
-    angle = np.linalg.norm(theta, axis=1, keepdims=True)
-    scan = np.empty((len(theta) + 1, 4))
-    scan[0] = quat0
-    scan[1:, :3] = 0.5 * np.sinc(angle / (2.0 * np.pi)) * theta  # sin(a/2)/a theta
-    scan[1:, 3:] = np.cos(0.5 * angle)
-    shift = 1
-    while shift < len(scan):
-        scan[shift:] = quaternion_product(scan[:-shift], scan[shift:])  # reads the old rows before writing
-        shift *= 2
-    return scan / np.linalg.norm(scan, axis=1, keepdims=True)
-
-
-def magnus_attitudes(
-    times: np.ndarray, omega: np.ndarray, quat0: np.ndarray, first: int = 0
-) -> tuple[np.ndarray, float] | None:
-    """Attitudes at ``times[first:]`` from ``quat0`` at ``times[first]``, or ``None`` where it cannot vouch for them.
-
-    Args:
-        times: row times [s], increasing, shape (M,) (rows before ``first``: the previous block's).
-        omega: the body's angular velocity [rad/s] in its own axes at them, shape (M, 3).
-        quat0: the attitude ``(qx, qy, qz, qw)`` at ``times[first]``.
-        first: the row the integration starts from.
-
-    Returns:
-        Unit quaternions (M - first, 4) and the sum of the steps' error estimates [rad]; ``None``
-        with fewer than :data:`MAGNUS_MIN_POINTS` rows, a step turning more than
-        :data:`MAGNUS_MAX_STEP` or estimates summing above :data:`MAGNUS_TOLERANCE`.
-    """
-    if len(times) < MAGNUS_MIN_POINTS or not np.all(np.diff(times) > 0):
-        return None
-    theta, estimate = magnus_steps(times, omega, first)
-    total = float(np.sum(estimate))
-    if not (total <= MAGNUS_TOLERANCE and np.all(np.linalg.norm(theta, axis=1) <= MAGNUS_MAX_STEP)):
-        return None
-    return quaternions_of_steps(np.asarray(quat0, dtype=float), theta), total
-
-
-def attitude_rate(quat: np.ndarray, omega_local: np.ndarray) -> np.ndarray:
-    """``d quat / dt`` (4,) of an attitude quaternion (normalised first) turning at ``omega_local`` [rad/s]."""
-    return np.array(quaternion_rate((quat / np.linalg.norm(quat)).tolist(), omega_local.tolist()))
-
-
 class BaseReaction:
     """The satellite's reaction to a prescribed joint motion, integrated block by block.
 
@@ -436,7 +322,7 @@ class BaseReaction:
         """Unit attitude quaternions (N, 4) at the rows ``t`` [s], integrated on from the last block.
 
         With the body rates ``omega`` (N, 3) [rad/s] at the rows: Magnus steps on the rows
-        (:func:`magnus_attitudes`) where their estimate vouches for them, else ``solve_ivp``.
+        (:func:`~.magnus.magnus_attitudes`) where their estimate vouches for them, else ``solve_ivp``.
         """
         if omega is not None:
             t = np.asarray(t, dtype=float)
@@ -459,7 +345,7 @@ class BaseReaction:
         """:meth:`_attitudes` by Magnus steps with the rate at their Gauss nodes (:mod:`.magnus_nodes`), or None.
 
         The steps are split at the joint motion's ``breaks`` (times [s] where its derivatives jump)
-        when it has them; ``None`` when the estimate exceeds :data:`MAGNUS_TOLERANCE`.
+        when it has them; ``None`` when the estimate exceeds :data:`~.magnus.MAGNUS_TOLERANCE`.
         """
         from .magnus_nodes import node_magnus_attitudes
 

@@ -29,8 +29,9 @@ from ..exceptions import SpacearmError, SpacearmRuntimeError
 from ..model.floating import BASE_NV, FloatingRobot
 from ..model.floating_dynamics import crba_blocks, system_com
 from ..model.floating_state import IDENTITY_POSE, full_configuration
-from .floating_motion import attitude_rate, check_evaluations
+from .floating_motion import check_evaluations
 from .line_path import LinePath
+from .magnus import attitude_rate
 from .trajectory import JointTrajectory
 
 #: Feedback gain [1/s] on the tool's inertial position error (and orientation error, when tracked).

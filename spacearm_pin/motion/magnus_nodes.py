@@ -1,6 +1,6 @@
 """The satellite's attitude by Magnus steps with the body rate evaluated where the steps need it.
 
-:func:`~.floating_motion.magnus_attitudes` interpolates the rate between the rows; across a
+:func:`~.magnus.magnus_attitudes` interpolates the rate between the rows; across a
 waypoint of a spline (its third derivative jumps) or a planner's knot that interpolation is
 poor and its estimate sends the block to ``solve_ivp`` (in the reproduction every planner
 motion of the satellite-mass sweep did: 40-200 ms each instead of 15). Here the steps are the
@@ -76,7 +76,7 @@ def node_magnus_attitudes(
         split = wanted
     if not np.all(np.linalg.norm(steps, axis=1) <= max_step):
         return None
-    from .floating_motion import quaternions_of_steps
+    from .magnus import quaternions_of_steps
 
     quats = quaternions_of_steps(np.asarray(quat0, dtype=float), steps)
     return quats[2 * np.searchsorted(grid, times)], total
@@ -84,7 +84,7 @@ def node_magnus_attitudes(
 
 def _half_steps(grid: np.ndarray, rate: Callable[[np.ndarray], np.ndarray]) -> tuple[np.ndarray, float]:
     """Rotation vectors (2K, 3) of the half steps of the intervals of ``grid`` (K + 1,), and the summed error [rad]."""
-    from .floating_motion import quaternion_product
+    from .magnus import quaternion_product
 
     h = np.diff(grid)
     start, half = grid[:-1], 0.5 * h

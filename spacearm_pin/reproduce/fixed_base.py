@@ -27,7 +27,7 @@ from ..viewer.motion_file import ANIMATION_FPS
 #: Satellite masses [kg] of the sweep (log-spaced, 10 kg to 100 t, 2.15 times apart).
 SWEEP_MASSES = np.geomspace(10.0, 1e5, 13)
 #: Rows per second at which the base's reaction is sampled. At 100 Hz the attitude is a Magnus
-#: quadrature on the rows (``floating_motion.magnus_attitudes`` vouches for 1e-11 rad); at 20 Hz its
+#: quadrature on the rows (``magnus.magnus_attitudes`` vouches for 1e-11 rad); at 20 Hz its
 #: estimate failed and every motion went through ``solve_ivp``, 2.8 times the CPU time of the sweep
 #: for the same misses (to 1e-11 m) and rotations (to 1e-10 rad, the largest now on a finer grid).
 REACTION_RATE = 100.0

@@ -32,7 +32,7 @@ CLAIM_ID = "spared"
 SHARE_OF_PAPER = 0.1
 #: Rows per second at which our plan is timed and flown (an 863 s motion: 17 261 rows; its 40 loops
 #: take 21.6 s each, over 400 rows apiece). At 20 Hz the satellite's attitude is a Magnus quadrature
-#: on the rows (``floating_motion.magnus_attitudes`` vouches for it); at 10 Hz its estimate failed and
+#: on the rows (``magnus.magnus_attitudes`` vouches for it); at 10 Hz its estimate failed and
 #: ``solve_ivp`` took 4.5 s of CPU against 1.9 s, for the same rotation to 2.5e-7 rad (40 Hz: 5e-10).
 SPARED_RATE = 20.0
 #: The paper's plans compared (names of the fixed-base check's motions).
