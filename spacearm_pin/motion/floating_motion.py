@@ -491,7 +491,7 @@ class BaseReaction:
 class FloatingProfile:
     """The dynamics of a torque profile with the satellite free: reduced torques, the base's reaction.
 
-    Used by :class:`~spacearm_pin.motion.profiles.ProfilePlan` (``--base floating``): the joints
+    Used by :class:`~spacearm_pin.motion.profile_plan.ProfilePlan` (``--base floating``): the joints
     follow the fixed-base plan's trajectory; ``tau`` is the reduced free-floating inverse
     dynamics (zero momentum, zero base wrench), the frame's position and speed are taken in the
     inertial frame, and the base's columns are added.

@@ -94,7 +94,7 @@ class PeakTracker:
         }
 
     def update(self, part, rows: bool = True) -> None:
-        """Take the peaks of a block (a :class:`~spacearm_pin.motion.profiles.TorqueProfile`).
+        """Take the peaks of a block (a :class:`~spacearm_pin.motion.profile_plan.TorqueProfile`).
 
         Args:
             part: the block.
