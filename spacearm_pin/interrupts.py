@@ -59,9 +59,20 @@ _received: list[int] = []
 _inside: list[int] = []
 
 
-def _raise_terminated(signum: int, frame: FrameType | None) -> None:
-    if _inside and os.getpid() != _inside[-1]:  # a forked child before it set its own handlers: end quietly
+def _end_if_forked(owner: int, signum: int) -> None:
+    """In a process forked from ``owner`` before it set handlers of its own (a pool's worker): end at once.
+
+    Exit status 128 + the signal, no traceback: the parent's handler would raise an interrupt in
+    the child, or hold the signal where nothing would ever act on it (a pool's ``terminate()``
+    would then wait for ever).
+    """
+    if os.getpid() != owner:
         os._exit(128 + signum)
+
+
+def _raise_terminated(signum: int, frame: FrameType | None) -> None:
+    if _inside:
+        _end_if_forked(_inside[-1], signum)
     _received.append(signum)
     raise Terminated(signum)
 
@@ -155,8 +166,7 @@ def signals_deferred() -> Iterator[None]:
     owner = os.getpid()
 
     def hold(signum: int, frame: FrameType | None) -> None:
-        if os.getpid() != owner:  # a process forked in the block, before it set its own handlers: end at once
-            os._exit(128 + signum)  # (held here, a pool's SIGTERM was lost and its terminate() waited for ever)
+        _end_if_forked(owner, signum)
         held.append(signum)
 
     previous = _swap_handlers(hold)

@@ -25,7 +25,11 @@ from .floating_state import IDENTITY_POSE, full_configuration, twist_local_to_wo
 
 
 def symmetric_inverse(m: np.ndarray) -> np.ndarray:
-    """Inverse of a symmetric positive-definite 3x3 matrix by its adjugate (cheaper than LAPACK for one)."""
+    """Inverse of a symmetric positive-definite 3x3 matrix by its adjugate (cheaper than LAPACK for one).
+
+    One matrix at a time, on per-state paths; :func:`~.floating_inverse.symmetric_inverses` is the
+    same adjugate over stacks (3, 3, N), about 6 times slower for a single matrix.
+    """
     a, b, c, d, e, f = m[0, 0], m[0, 1], m[0, 2], m[1, 1], m[1, 2], m[2, 2]
     cof = np.array(
         [[d * f - e * e, c * e - b * f, b * e - c * d], [c * e - b * f, a * f - c * c, b * c - a * e],

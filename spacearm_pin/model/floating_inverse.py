@@ -20,7 +20,7 @@ identity pose and base quantities come out in base_link axes, which are then the
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -67,6 +67,15 @@ def solve_base_inertia(blocks: CrbaBlocks, k: np.ndarray, force: np.ndarray) -> 
     return np.concatenate([linear / blocks.mass + cross3(centre, omega), omega])
 
 
+class _Chunk(NamedTuple):
+    """What a chunk of configurations' CRBA gives, states last (kept by :meth:`ReducedInverseDynamics._blocks`)."""
+
+    q_t: np.ndarray  # Pinocchio configurations, (nq, N)
+    crba: CrbaBlocks
+    k: np.ndarray  # I_C^-1, (3, 3, N)
+    solved: np.ndarray  # S = H_b^-1 H_bm, (6, n, N)
+
+
 @dataclass(frozen=True)
 class ReducedDynamics:
     """Result of :meth:`ReducedInverseDynamics.solve`, for N states.
@@ -106,7 +115,7 @@ class ReducedInverseDynamics:
         self.exact = not ratio < CANCELLATION_RATIO
         #: The last chunks' CRBA blocks by configuration (the torques and the base's reaction of one
         #: block of rows ask for the same states): at most :data:`CACHED_CHUNKS`.
-        self._cache: dict[bytes, tuple[Any, ...]] = {}
+        self._cache: dict[bytes, _Chunk] = {}
         #: The CRBA over a chunk of states at once (one-DOF revolute and prismatic joints), else ``None``:
         #: Pinocchio's ``crba`` state by state.
         self._batch = BatchCrba(robot.model) if BatchCrba.supports(robot.model) else None
@@ -127,7 +136,7 @@ class ReducedInverseDynamics:
         for i in range(0, len(q), CHUNK):
             part = slice(i, i + CHUNK)
             blocks, tau, v_b, f_b = self._solve_chunk(q[part], qd[part], qdd[part])
-            parts.append((tau.T, v_b.T, -solve_base_inertia(blocks[1], blocks[2], f_b).T))
+            parts.append((tau.T, v_b.T, -solve_base_inertia(blocks.crba, blocks.k, f_b).T))
         if not parts:
             empty = np.zeros((0, BASE_NV))
             return ReducedDynamics(np.zeros((0, self.robot.n)), empty, empty)
@@ -140,19 +149,19 @@ class ReducedInverseDynamics:
         ``tau = f_m - S^T f_b`` (``H_b`` is symmetric); the base acceleration is ``-H_b^-1 f_b``.
         """
         blocks = self._blocks(q)
-        q_t, solved = blocks[0], blocks[3]
+        solved = blocks.solved
         qd_t = qd.T
         v_b = -np.einsum("ijn,jn->in", solved, qd_t)
         v_full = np.concatenate([v_b, qd_t])
         a_full = np.zeros_like(v_full)
         a_full[BASE_NV:] = qdd.T
         forces = np.empty_like(a_full)
-        pin.rneaInParallel(self.jobs, self.pool, q_t, v_full, a_full, forces)  # releases the GIL
+        pin.rneaInParallel(self.jobs, self.pool, blocks.q_t, v_full, a_full, forces)  # releases the GIL
         f_b = forces[:BASE_NV]
         return blocks, forces[BASE_NV:] - np.einsum("kjn,kn->jn", solved, f_b), v_b, f_b
 
-    def _blocks(self, q: np.ndarray) -> tuple[Any, ...]:
-        """``(q_full^T (nq, N), CrbaBlocks, I_C^-1 (3, 3, N), S = H_b^-1 H_bm (6, n, N))``, states last.
+    def _blocks(self, q: np.ndarray) -> _Chunk:
+        """The :class:`_Chunk` of configurations ``q`` (N, n): CRBA blocks, ``I_C^-1`` and ``S``, states last.
 
         Computed once per chunk of configurations: a second call with the same ``q`` (the base's
         reaction after the torques of the same rows) returns the same arrays (read-only).
@@ -161,18 +170,18 @@ class ReducedInverseDynamics:
         found = self._cache.get(key)
         if found is None:
             found = self._compute_blocks(q)
-            for array in (found[0], *vars(found[1]).values(), *found[2:]):
+            for array in (found.q_t, *vars(found.crba).values(), found.k, found.solved):
                 array.flags.writeable = False
             if len(self._cache) >= CACHED_CHUNKS:
                 del self._cache[next(iter(self._cache))]  # the oldest
             self._cache[key] = found
         return found
 
-    def _compute_blocks(self, q: np.ndarray) -> tuple[Any, ...]:
+    def _compute_blocks(self, q: np.ndarray) -> _Chunk:
         q_full = full_configuration(self.robot, q)
         blocks = self._crba_blocks(q_full)
         k = symmetric_inverses(blocks.inertia_centre)
-        return np.ascontiguousarray(q_full.T), blocks, k, solve_base_inertia(blocks, k, blocks.h_bm)
+        return _Chunk(np.ascontiguousarray(q_full.T), blocks, k, solve_base_inertia(blocks, k, blocks.h_bm))
 
     def _crba_blocks(self, q_full: np.ndarray) -> CrbaBlocks:
         """The CRBA of every state: batched (:class:`~.batch_crba.BatchCrba`), else one Pinocchio call per state.
@@ -210,20 +219,22 @@ class ReducedInverseDynamics:
         q, qd = np.atleast_2d(np.asarray(q, dtype=float)), np.atleast_2d(np.asarray(qd, dtype=float))
         twists, coms = [np.zeros((0, BASE_NV))], [np.zeros((0, 3))]
         for i in range(0, len(q), CHUNK):
-            _, blocks, _, solved = self._blocks(q[i : i + CHUNK])
-            twists.append(-np.einsum("ijn,nj->ni", solved, qd[i : i + CHUNK]))
-            coms.append(blocks.centre.T)
+            blocks = self._blocks(q[i : i + CHUNK])
+            twists.append(-np.einsum("ijn,nj->ni", blocks.solved, qd[i : i + CHUNK]))
+            coms.append(blocks.crba.centre.T)
         return np.concatenate(twists), np.concatenate(coms)
 
-    def _reduced_inertia(self, q: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _reduced_inertia(blocks: _Chunk) -> np.ndarray:
         """``H* = H_mm - H_bm^T S`` of a chunk, states last, shape (n, n, N)."""
-        _, blocks, _, solved = self._blocks(q)
-        return blocks.h_mm - np.einsum("kin,kjn->ijn", blocks.h_bm, solved)
+        return blocks.crba.h_mm - np.einsum("kin,kjn->ijn", blocks.crba.h_bm, blocks.solved)
 
     def generalized_inertias(self, q: np.ndarray) -> np.ndarray:
         """Generalized inertia matrices ``H*(q)`` [SI] of N configurations (N, n) [rad or m], shape (N, n, n)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
-        parts = [np.moveaxis(self._reduced_inertia(q[i : i + CHUNK]), -1, 0) for i in range(0, len(q), CHUNK)]
+        parts = [
+            np.moveaxis(self._reduced_inertia(self._blocks(q[i : i + CHUNK])), -1, 0) for i in range(0, len(q), CHUNK)
+        ]
         return np.concatenate(parts) if parts else np.zeros((0, self.robot.n, self.robot.n))
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
@@ -243,9 +254,9 @@ class ReducedInverseDynamics:
         total, velocity = [], []
         for i in range(0, len(q), CHUNK):
             part = slice(i, i + CHUNK)
-            tau = self._solve_chunk(q[part], qd[part], qdd[part])[1]
+            blocks, tau, _, _ = self._solve_chunk(q[part], qd[part], qdd[part])
             total.append(tau.T)
-            velocity.append((tau - np.einsum("ijn,nj->in", self._reduced_inertia(q[part]), qdd[part])).T)
+            velocity.append((tau - np.einsum("ijn,nj->in", self._reduced_inertia(blocks), qdd[part])).T)
         empty = np.zeros((0, self.robot.n))
         return (np.concatenate(total), np.concatenate(velocity)) if total else (empty, empty)
 
