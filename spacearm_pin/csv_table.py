@@ -49,9 +49,9 @@ def _rows_view(table: np.ndarray) -> memoryview:
     """The rows of a finite C-contiguous 2-D table without the last line end, as a view of the text.
 
     The table is serialised flat (``[a,b,c,d]``) and every C-th comma becomes a line end in place,
-    one byte for one: replacing ``],[`` of the 2-D form by a line end rebuilt the whole text (about
-    10 ms less for 60 001 rows of 18 numbers, measured in a fresh process; the comma mask and the
-    text's writable copy take about 1.4 times the text's size besides it).
+    one byte for one: replacing ``],[`` of the 2-D form by a line end rebuilt the whole text (14-24 ms
+    less for 60 001 rows of 18 numbers in a fresh process, ``python tools/csv_formatting.py``; the
+    comma mask and the text's writable copy take about 1.4 times the text's size besides it).
     """
     if table.shape[1] == 0:
         return memoryview(b"\n" * (table.shape[0] - 1))
